@@ -6,7 +6,8 @@
 //! ```
 //! `DATA_DIR` defaults to the shared data folder beside the repository
 //! (`../shared/data/broad`). `--set` overrides an [`EkfSettings`] field (see
-//! `orient_bench::settings_override`); the defaults are the published parameter set. `ref`
+//! `orient_bench::settings_override`) of the forward filter and of the smoother (which starts
+//! from `EkfSettings::offline_with_frame`); the defaults are the published parameter set. `ref`
 //! adds the reference filters of orient-filters with their default settings.
 
 use orient_bench::broad::{Report, run_filter, run_folder};
@@ -22,13 +23,16 @@ fn main() {
     let mut out: Option<PathBuf> = None;
     let mut only = String::from("9d,6d,smooth");
     let mut settings = EkfSettings::with_frame(EarthFrame::Enu);
+    let mut offline = EkfSettings::offline_with_frame(EarthFrame::Enu);
     while let Some(a) = args.next() {
         match a.as_str() {
             "--out" => out = args.next().map(PathBuf::from),
             "--only" => only = args.next().unwrap_or_default(),
             "--set" => {
                 let kv = args.next().unwrap_or_default();
-                if let Err(e) = settings_override(&mut settings, &kv) {
+                if let Err(e) = settings_override(&mut settings, &kv)
+                    .and_then(|_| settings_override(&mut offline, &kv))
+                {
                     eprintln!("{e}");
                     std::process::exit(2);
                 }
@@ -57,7 +61,7 @@ fn main() {
     }
     if only.contains("smooth") {
         reports.push(run("ekf smoothed 9D", &mut |t| {
-            smooth(settings, &t.samples)
+            smooth(offline, &t.samples)
                 .iter()
                 .map(|e| EarthFrame::Enu.convert(e.frame, &e.q))
                 .collect()

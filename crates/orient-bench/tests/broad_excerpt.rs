@@ -26,10 +26,13 @@ fn ekf_and_smoother_on_one_broad_trial() {
         fwd.inclination_deg < 1.0 && fwd.heading_deg < 3.0,
         "{fwd:?}"
     );
-    let sm: Vec<_> = smooth(settings, &trial.samples)
-        .iter()
-        .map(|e| EarthFrame::Enu.convert(e.frame, &e.q))
-        .collect();
+    let sm: Vec<_> = smooth(
+        EkfSettings::offline_with_frame(EarthFrame::Enu),
+        &trial.samples,
+    )
+    .iter()
+    .map(|e| EarthFrame::Enu.convert(e.frame, &e.q))
+    .collect();
     let s = evaluate(&trial, &sm).unwrap();
     assert!(
         s.total_deg < fwd.total_deg,

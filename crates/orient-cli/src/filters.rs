@@ -36,7 +36,16 @@ pub struct FilterChoice {
 impl FilterChoice {
     /// The EKF settings this choice describes.
     pub fn ekf_settings(&self) -> Result<EkfSettings> {
-        let mut s = EkfSettings::with_frame(self.frame);
+        self.settings_from(EkfSettings::with_frame(self.frame))
+    }
+
+    /// The settings of the offline smoother: [`EkfSettings::offline_with_frame`] with the
+    /// same magnetometer choice and overrides.
+    pub fn smoother_settings(&self) -> Result<EkfSettings> {
+        self.settings_from(EkfSettings::offline_with_frame(self.frame))
+    }
+
+    fn settings_from(&self, mut s: EkfSettings) -> Result<EkfSettings> {
         if !self.use_mag {
             s = s.without_mag();
         }

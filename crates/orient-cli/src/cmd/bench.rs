@@ -74,7 +74,7 @@ impl Estimator {
     fn run(&self, trial: &Trial) -> Result<Vec<UnitQuaternion<f64>>> {
         if self.smooth {
             let mut s =
-                orient_filters::smoother::RtsSmoother::<f64>::new(self.choice.ekf_settings()?);
+                orient_filters::smoother::RtsSmoother::<f64>::new(self.choice.smoother_settings()?);
             for x in &trial.samples {
                 s.push(x);
             }

@@ -345,7 +345,7 @@ pub fn run(a: Args) -> Result<()> {
     let mut last = None;
     if a.smooth {
         let mut smoother =
-            orient_filters::smoother::RtsSmoother::<f64>::new(choice.ekf_settings()?);
+            orient_filters::smoother::RtsSmoother::<f64>::new(choice.smoother_settings()?);
         let mut meta = Vec::new();
         for rec in reader.by_ref() {
             let rec = rec?;

@@ -87,6 +87,7 @@ struct Params<T: Real> {
     acc_gate: T,
     acc_max_reject: T,
     mag_var_density: T,
+    mag_delay: T,
     mag_norm_th: T,
     mag_dip_th: T,
     mag_ref_tau: T,
@@ -137,6 +138,7 @@ impl<T: Real> Params<T> {
             acc_gate: c(s.acc_gate_g * s.gravity_m_s2),
             acc_max_reject: c(s.acc_max_reject_s),
             mag_var_density: c(sq(s.mag_heading_noise_deg_rt_hz * d2r)),
+            mag_delay: c(s.mag_delay_s),
             mag_norm_th: c(s.mag_norm_threshold),
             mag_dip_th: c(s.mag_dip_threshold_deg * d2r),
             mag_ref_tau: c(s.mag_ref_tau_s.max(1e-9)),
@@ -546,7 +548,12 @@ impl<T: Real> Ekf<T> {
         }
 
         // ---- magnetometer: heading only -----------------------------------------------------
-        if let Some(mag) = mag {
+        if let Some(mut mag) = mag {
+            if self.p.mag_delay != T::zero() {
+                // The field was sampled `d` before the gyro: bring it to the gyro's time with
+                // the body-frame kinematics of a fixed earth vector, ṁ = −ω × m.
+                mag -= omega.cross(&mag) * self.p.mag_delay;
+            }
             let dt_mag = T::c(s.t_s - self.t_last_mag).max(dt_r).min(T::one());
             self.t_last_mag = s.t_s;
             if !self.heading_initialised {

@@ -29,7 +29,12 @@ pub struct EkfSettings {
     /// Gyro bias random walk, °/s/√s (how fast the bias may wander). Default 0.002.
     pub gyro_bias_rw_dps_rt_s: f64,
     /// Rate-proportional gyro noise (scale-factor and misalignment errors, which grow with the
-    /// rotation rate), √s: the attitude process noise grows by `(k·|ω|)²·Δt`. Default 0.0.
+    /// rotation rate), √s: the attitude process noise grows by `(k·|ω|)²·Δt`. Default 3e-5:
+    /// at 300 °/s the attitude process noise is 1.5 times that of the gyro noise density
+    /// alone, which lets the accelerometer and magnetometer correct faster during fast
+    /// rotations. On BROAD it lowers the mean inclination error from 0.771° to 0.762° and the
+    /// total from 2.28° to 2.20°, almost all of it on the three trials above 300 °/s (08, 28,
+    /// 30), without changing the slow trials by more than 0.01°.
     pub gyro_scale_noise_rt_s: f64,
     /// Rotation rate at which the accelerometer's gain on the bias is halved, °/s. The bias
     /// gain is faded out with `1 / (1 + (|ω|/rate)²)` (the covariance update uses the Joseph
@@ -78,6 +83,9 @@ pub struct EkfSettings {
 
     /// Density of the low-frequency error of the magnetometer heading, °/√Hz. Default 0.15.
     pub mag_heading_noise_deg_rt_hz: f64,
+    /// Delay of the magnetometer behind the gyro, s: each magnetometer sample is brought to
+    /// the time of the gyro sample it arrives with before it is used. Default 0.
+    pub mag_delay_s: f64,
     /// Magnetic declination (east of true north), °. The heading is referred to true north
     /// with it; 0 refers to magnetic north. Default 0.
     pub mag_declination_deg: f64,
@@ -146,7 +154,7 @@ impl Default for EkfSettings {
             use_mag: true,
             gyro_noise_dps_rt_hz: 0.01,
             gyro_bias_rw_dps_rt_s: 0.002,
-            gyro_scale_noise_rt_s: 0.0,
+            gyro_scale_noise_rt_s: 3e-5,
             bias_motion_rate_dps: f64::INFINITY,
             gyro_bias_init_dps: 0.5,
             gyro_range_dps: 2000.0,
@@ -159,6 +167,7 @@ impl Default for EkfSettings {
             acc_gate_g: 0.5,
             acc_max_reject_s: 3.0,
             mag_heading_noise_deg_rt_hz: 0.15,
+            mag_delay_s: 0.0,
             mag_declination_deg: 0.0,
             mag_norm_threshold: 0.1,
             mag_dip_threshold_deg: 10.0,
@@ -193,6 +202,25 @@ impl EkfSettings {
             ..Self::default()
         }
     }
+
+    /// The defaults for offline smoothing ([`crate::smoother`]) in an earth frame: as
+    /// [`Self::with_frame`] but with the magnetometer heading trusted more
+    /// ([`Self::mag_heading_noise_deg_rt_hz`] = [`Self::OFFLINE_MAG_HEADING_NOISE_DEG_RT_HZ`]).
+    /// A causal filter must average the magnetometer heading over a long time because each
+    /// heading error it accepts stays in the estimate until later samples correct it; the
+    /// smoother also averages over the future, so a shorter heading time constant (≈ 7 s
+    /// instead of ≈ 15 s) costs less noise and follows real heading changes better. On BROAD
+    /// the smoothed mean heading error drops from 2.18° to 1.94° with it, below the forward
+    /// filter's 2.04°.
+    pub fn offline_with_frame(frame: EarthFrame) -> Self {
+        Self {
+            mag_heading_noise_deg_rt_hz: Self::OFFLINE_MAG_HEADING_NOISE_DEG_RT_HZ,
+            ..Self::with_frame(frame)
+        }
+    }
+
+    /// Magnetometer heading noise density of [`Self::offline_with_frame`], °/√Hz.
+    pub const OFFLINE_MAG_HEADING_NOISE_DEG_RT_HZ: f64 = 0.07;
 
     /// The default settings without magnetometer (6D).
     pub fn without_mag(mut self) -> Self {

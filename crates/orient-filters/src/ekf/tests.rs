@@ -586,3 +586,50 @@ fn lag_model_learns_the_bias_in_rotation() {
     assert!(inc_lag < 0.1, "{inc_lag}");
     assert!(inc_lag <= inc_old, "{inc_lag} {inc_old}");
 }
+
+/// Fast rotation about the vertical (200 °/s) with a magnetometer that is 12 ms late: the
+/// heading is off by ≈ 2.4° without compensation; `mag_delay_s` removes the offset.
+/// Returns the RMS heading error (°) over the last 20 s.
+fn delayed_magnetometer(compensate: bool) -> f64 {
+    let dt = 0.004;
+    let delay_steps = 3; // 12 ms
+    let mut sim = Sim::new(21, dt);
+    sim.gyr_noise = 0.01f64.to_radians();
+    sim.acc_noise = 0.002;
+    sim.mag_noise = 0.2;
+    sim.q = UnitQuaternion::from_euler_angles(0.2, -0.1, 0.3);
+    let settings = EkfSettings {
+        mag_delay_s: if compensate { 0.012 } else { 0.0 },
+        ..EkfSettings::default()
+    };
+    let mut f = Ekf::<f64>::new(settings);
+    let mut past_mag = std::collections::VecDeque::new();
+    let (mut sum2, mut n) = (0.0, 0);
+    for k in 0..10_000 {
+        // Body rate with a large vertical component and a slow wobble.
+        let t = k as f64 * dt;
+        let w = Vector3::new(0.3 * (0.5 * t).sin(), 0.3 * (0.7 * t).cos(), 3.5);
+        let mut s = sim.step::<f64>(w, Vector3::zeros(), Vector3::zeros());
+        past_mag.push_back(s.mag);
+        s.mag = if past_mag.len() > delay_steps {
+            past_mag.pop_front().flatten()
+        } else {
+            None
+        };
+        let e = f.update(&s);
+        if k >= 5_000 {
+            sum2 += errors(&e.q, &sim.q).0.powi(2);
+            n += 1;
+        }
+    }
+    (sum2 / n as f64).sqrt().to_degrees()
+}
+
+#[test]
+fn magnetometer_delay_is_compensated() {
+    let late = delayed_magnetometer(false);
+    let fixed = delayed_magnetometer(true);
+    std::println!("200 °/s with a 12 ms late magnetometer: heading RMS {late:.3}° → {fixed:.3}°");
+    assert!(late > 1.5, "{late}");
+    assert!(fixed < 0.3, "{fixed}");
+}
