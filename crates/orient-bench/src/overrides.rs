@@ -58,6 +58,8 @@ pub fn settings_override(settings: &mut EkfSettings, kv: &str) -> Result<(), Ben
         gyro_saturation_excess,
         acc_lpf_tau_s,
         mag_delay_s,
+        aid_max_interval_s,
+        aid_timeout_s,
         acc_lpf_order,
         acc_noise_deg_rt_hz,
         acc_adapt_scale_g,

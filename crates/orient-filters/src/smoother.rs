@@ -55,6 +55,12 @@ impl<T: Real> RtsSmoother<T> {
         e
     }
 
+    /// Passes a velocity fix to the forward filter ([`Ekf::aid_velocity`]); call it before
+    /// the [`Self::push`] of the first sample at or after `t_s`.
+    pub fn aid_velocity(&mut self, t_s: f64, v_earth_m_s: Vector3<T>) {
+        self.ekf.aid_velocity(t_s, v_earth_m_s);
+    }
+
     /// The forward (causal) estimates so far.
     pub fn forward(&self) -> &[Estimate<T>] {
         &self.forward

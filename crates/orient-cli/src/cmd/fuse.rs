@@ -32,6 +32,13 @@ quaternions (ref_qw..ref_qz, e.g. BROAD), the summary scores the estimate with t
 (total, heading and inclination RMSE over rows with movement = 1, or all rows without a movement
 column); --ref-frame says which frame the reference is in (BROAD: enu).
 
+Sustained accelerations (long turns of cars and aircraft) tilt every unaided AHRS. When the log
+has velocity columns in an earth frame (vel_n_m_s, vel_e_m_s, vel_d_m_s; or vel_e_m_s, vel_n_m_s,
+vel_u_m_s; filled on the rows of each GPS or odometry fix, empty elsewhere), the EKF removes the
+acceleration they imply from the accelerometer before it corrects the tilt (9D only; --no-aid
+ignores them). A magnetometer that lags the gyro (see `orient calibrate timing`) is compensated
+with --set mag_delay_s=SECONDS.
+
 Filters: ekf (default: error-state quaternion EKF with gyro-bias states, adaptive accelerometer
 noise, heading-only magnetometer update with disturbance rejection), madgwick, mahony,
 complementary, chr-euler and chr-quaternion (the CH Robotics UM6/UM7 modes). EKF settings can be
@@ -64,6 +71,10 @@ pub struct Args {
     /// Ignore the magnetometer (6D: heading from the gyro only).
     #[arg(long)]
     pub no_mag: bool,
+    /// Ignore velocity columns (vel_n_m_s, vel_e_m_s, vel_d_m_s or the ENU/NWU set) that
+    /// would otherwise aid the EKF against sustained accelerations.
+    #[arg(long)]
+    pub no_aid: bool,
     /// EKF setting override FIELD=VALUE (repeatable); see the EKF settings documentation.
     #[arg(long = "set", value_name = "FIELD=VALUE")]
     pub set: Vec<String>,
@@ -312,6 +323,41 @@ pub fn open_input(
     Ok((LogReader::open(input, &ro)?, model))
 }
 
+/// The earth frame of the log's velocity columns, if it has a complete set (see
+/// [`super::simulate::velocity_columns`]).
+pub fn velocity_frame(reader: &LogReader) -> Option<EarthFrame> {
+    [EarthFrame::Ned, EarthFrame::Enu, EarthFrame::Nwu]
+        .into_iter()
+        .find(|f| {
+            super::simulate::velocity_columns(*f)
+                .iter()
+                .all(|n| reader.columns().index_of(n).is_some())
+        })
+}
+
+/// The velocity fix of a row (in `to`), `None` where its fields are empty.
+pub fn velocity_fix(
+    rec: &orient_io::log::Record,
+    from: EarthFrame,
+    to: EarthFrame,
+    path: &Path,
+) -> Result<Option<orient_core::Vector3<f64>>> {
+    let mut v = orient_core::Vector3::zeros();
+    for (i, name) in super::simulate::velocity_columns(from).iter().enumerate() {
+        match rec.get_f64(name) {
+            None => return Ok(None),
+            Some(Ok(x)) => v[i] = x,
+            Some(Err(_)) => bail!(
+                "{}: line {}: column {name}: `{}` is not a number",
+                path.display(),
+                rec.line,
+                rec.get(name).unwrap_or_default()
+            ),
+        }
+    }
+    Ok(Some(to.convert_vector(from, &v)))
+}
+
 fn parse_frame(s: &str) -> Result<EarthFrame> {
     EarthFrame::parse(s).with_context(|| format!("unknown frame `{s}` (ned, enu, nwu)"))
 }
@@ -334,6 +380,25 @@ pub fn run(a: Args) -> Result<()> {
     }
     let mut filter = choice.build()?;
     let (mut reader, model) = open_input(&a.input, &a.input_opts, a.cal.as_deref())?;
+    let aid_frame = velocity_frame(&reader).filter(|_| !a.no_aid);
+    if aid_frame.is_some() && a.filter != "ekf" {
+        eprintln!(
+            "note: the log has velocity columns, but only the ekf filter uses them as an aid"
+        );
+    }
+    if aid_frame.is_some() && a.filter == "ekf" && a.no_mag {
+        eprintln!(
+            "note: the velocity columns are ignored without the magnetometer: the aid needs \
+             the heading to turn the earth-frame acceleration into the sensor frame"
+        );
+    }
+    let aid_frame = aid_frame.filter(|_| a.filter == "ekf" && !a.no_mag);
+    // The EKF itself (not behind the trait) when velocity fixes aid it.
+    let mut aided_ekf = match aid_frame {
+        Some(_) if !a.smooth => Some(orient_filters::ekf::Ekf::<f64>::new(choice.ekf_settings()?)),
+        _ => None,
+    };
+    let mut fixes = 0usize;
     let mut out = EstimateWriter::create(&a.output, frame)?;
     let mut prog = progress::RowProgress::new(
         progress::for_file(&a.input, "fuse"),
@@ -349,6 +414,12 @@ pub fn run(a: Args) -> Result<()> {
         let mut meta = Vec::new();
         for rec in reader.by_ref() {
             let rec = rec?;
+            if let Some(from) = aid_frame
+                && let Some(v) = velocity_fix(&rec, from, frame, &a.input)?
+            {
+                smoother.aid_velocity(rec.sample.t_s, v);
+                fixes += 1;
+            }
             smoother.push(&correct(rec.sample));
             meta.push((rec.sample.t_s, rec.ref_q, rec.movement));
             prog.tick();
@@ -361,7 +432,18 @@ pub fn run(a: Args) -> Result<()> {
     } else {
         for rec in reader.by_ref() {
             let rec = rec?;
-            let e = filter.update(&correct(rec.sample));
+            let e = match aided_ekf.as_mut() {
+                Some(ekf) => {
+                    if let Some(from) = aid_frame
+                        && let Some(v) = velocity_fix(&rec, from, frame, &a.input)?
+                    {
+                        ekf.aid_velocity(rec.sample.t_s, v);
+                        fixes += 1;
+                    }
+                    orient_core::filter::OrientationFilter::update(ekf, &correct(rec.sample))
+                }
+                None => filter.update(&correct(rec.sample)),
+            };
             out.write(rec.sample.t_s, &e)?;
             score.add(&e, rec.ref_q.as_ref(), rec.movement, ref_frame);
             last = Some(e);
@@ -371,6 +453,13 @@ pub fn run(a: Args) -> Result<()> {
     prog.finish();
     out.finish()?;
     report_gaps(&reader);
+    if let Some(f) = aid_frame {
+        println!(
+            "external aid: {fixes} velocity fixes ({} columns {})",
+            f,
+            super::simulate::velocity_columns(f).join(", ")
+        );
+    }
     println!(
         "{} -> {} ({}{}, frame {frame})",
         a.input.display(),

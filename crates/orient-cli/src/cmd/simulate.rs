@@ -58,9 +58,28 @@ pub struct Args {
     /// Also write the true calibration (TOML calibration file).
     #[arg(long, value_name = "FILE")]
     pub cal_out: Option<PathBuf>,
+    /// Also write GPS-like velocity fixes into the raw log at this rate, Hz: columns
+    /// vel_n_m_s, vel_e_m_s, vel_d_m_s (NED) or vel_e_m_s, vel_n_m_s, vel_u_m_s (ENU), filled
+    /// on the rows nearest each fix and empty elsewhere; `orient fuse` uses them as the EKF's
+    /// external aid against sustained accelerations.
+    #[arg(long, value_name = "HZ")]
+    pub gps_rate: Option<f64>,
+    /// White noise of each simulated velocity fix, per axis, m/s.
+    #[arg(long, value_name = "M_S", default_value_t = 0.05)]
+    pub gps_noise_m_s: f64,
     /// Print the resolved configuration as TOML and exit.
     #[arg(long)]
     pub print_config: bool,
+}
+
+/// Names of the velocity columns in an earth frame (the order of the frame's axes).
+pub fn velocity_columns(frame: orient_core::frame::EarthFrame) -> [&'static str; 3] {
+    use orient_core::frame::EarthFrame;
+    match frame {
+        EarthFrame::Ned => ["vel_n_m_s", "vel_e_m_s", "vel_d_m_s"],
+        EarthFrame::Enu => ["vel_e_m_s", "vel_n_m_s", "vel_u_m_s"],
+        EarthFrame::Nwu => ["vel_n_m_s", "vel_w_m_s", "vel_u_m_s"],
+    }
 }
 
 fn config(a: &Args) -> Result<SimConfig> {
@@ -103,13 +122,33 @@ pub fn run(a: Args) -> Result<()> {
         print!("{}", cfg.to_toml_string()?);
         return Ok(());
     }
+    if let Some(r) = a.gps_rate {
+        anyhow::ensure!(
+            r.is_finite() && r > 0.0 && r <= cfg.rate_hz,
+            "--gps-rate must be a positive number of Hz at most the IMU rate ({} Hz), not {r}",
+            cfg.rate_hz
+        );
+        anyhow::ensure!(
+            a.gps_noise_m_s.is_finite() && a.gps_noise_m_s >= 0.0,
+            "--gps-noise-m-s must be a non-negative number, not {}",
+            a.gps_noise_m_s
+        );
+    }
+    let frame = cfg.earth.frame;
     let sim = Simulation::new(cfg)?;
     let out = a.output.as_ref().context("--output is required")?;
-    let raw_opts = WriteOptions {
+    let mut raw_opts = WriteOptions {
         temp: true,
         ref_q: true,
         ..WriteOptions::default()
     };
+    if a.gps_rate.is_some() {
+        raw_opts = raw_opts.with_extra(velocity_columns(frame));
+    }
+    let mut gps_rng = <rand::rngs::ChaCha12Rng as rand::SeedableRng>::seed_from_u64(
+        sim.config().seed ^ 0x6750_5f76_656c,
+    );
+    let mut next_fix_s = 0.0;
     let mut raw = LogWriter::create(out, &raw_opts)?;
     let mut truth = match &a.truth {
         Some(p) => Some(LogWriter::create(
@@ -125,7 +164,21 @@ pub fn run(a: Args) -> Result<()> {
     };
     let bar = progress::for_count(sim.len() as u64, "simulate");
     for (i, s) in sim.samples().enumerate() {
-        raw.write_sample(&s.raw, Some(&s.truth.q), None, &[])?;
+        match a.gps_rate {
+            Some(rate) if s.truth.t_s >= next_fix_s => {
+                next_fix_s += 1.0 / rate;
+                let noise = rand_distr::Normal::new(0.0, a.gps_noise_m_s)?;
+                let v: Vec<Option<f64>> = s
+                    .truth
+                    .vel_m_s
+                    .iter()
+                    .map(|x| Some(x + rand_distr::Distribution::sample(&noise, &mut gps_rng)))
+                    .collect();
+                raw.write_sample_opt(&s.raw, Some(&s.truth.q), None, &v)?;
+            }
+            Some(_) => raw.write_sample_opt(&s.raw, Some(&s.truth.q), None, &[None; 3])?,
+            None => raw.write_sample(&s.raw, Some(&s.truth.q), None, &[])?,
+        }
         if let Some(w) = truth.as_mut() {
             let disturbed = if s.truth.disturbed { 1.0 } else { 0.0 };
             w.write_sample(&s.truth.as_sample(), Some(&s.truth.q), None, &[disturbed])?;

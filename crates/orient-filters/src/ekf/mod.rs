@@ -273,6 +273,13 @@ pub struct Ekf<T: Real> {
     mag_innov_recovering: bool,
     mag_ref: MagReference<T>,
     rest: RestDetector<T>,
+    /// External aid: the last velocity fix (time, earth-frame velocity m/s).
+    aid_fix: Option<(f64, Vector3<T>)>,
+    /// External aid: the linear acceleration in the **sensor** frame, m/s², and until when it
+    /// holds (see [`Ekf::aid_velocity`]).
+    aid_acc: Option<(f64, Vector3<T>)>,
+    /// Body rate of the last step (bias removed), rad/s.
+    last_omega: Vector3<T>,
     last: Estimate<T>,
 }
 
@@ -304,6 +311,9 @@ impl<T: Real> Ekf<T> {
             mag_innov_recovering: false,
             mag_ref: MagReference::new(),
             rest: RestDetector::new(),
+            aid_fix: None,
+            aid_acc: None,
+            last_omega: Vector3::zeros(),
             last: Estimate {
                 q: UnitQuaternion::identity(),
                 frame: settings.frame,
@@ -339,6 +349,67 @@ impl<T: Real> Ekf<T> {
     /// True once the attitude has been initialised.
     pub fn is_initialised(&self) -> bool {
         self.initialised
+    }
+
+    /// External aid for sustained accelerations (the GP9's GPS aiding): a velocity fix in the
+    /// filter's earth frame (`settings.frame`), m/s, at time `t_s` (the IMU's clock), e.g.
+    /// from a GPS receiver or wheel odometry. Without fixes the filter is unaided; a
+    /// non-finite or out-of-order fix is ignored. Call it before [`OrientationFilter::update`]
+    /// of the first IMU sample at or after the fix. The aid is used in 9D only: turning the
+    /// earth-frame acceleration into the sensor frame needs the heading, which in 6D is
+    /// arbitrary.
+    ///
+    /// The linear acceleration is removed from the specific force before it corrects the tilt
+    /// (`f − a = −g`). The difference of two fixes at most
+    /// [`EkfSettings::aid_max_interval_s`] apart is the mean acceleration over their interval,
+    /// i.e. the acceleration half an interval ago. It is held **in the sensor frame** (rotated
+    /// back to the middle of the interval with the gyro) until the next fix: a vehicle's
+    /// acceleration is nearly constant in its own frame (a steady turn's centripetal
+    /// acceleration, braking), while in the earth frame it turns with the vehicle, so an
+    /// earth-frame hold would lag by the turn rate times the interval. It holds until
+    /// [`EkfSettings::aid_timeout_s`] after the fix.
+    pub fn aid_velocity(&mut self, t_s: f64, v_earth_m_s: Vector3<T>) {
+        if !(t_s.is_finite() && v_earth_m_s.iter().all(|x| x.is_finite())) {
+            return;
+        }
+        if let Some((t0, v0)) = self.aid_fix {
+            let dt = t_s - t0;
+            if dt <= 0.0 {
+                return; // out of order: keep the newer fix
+            }
+            if dt <= self.settings.aid_max_interval_s && self.initialised {
+                let a_earth = (v_earth_m_s - v0) / T::c(dt);
+                let q_mid = self.q * exp_small(&(self.last_omega * T::c(-0.5 * dt)));
+                self.aid_acc = Some((
+                    t_s + self.settings.aid_timeout_s,
+                    q_mid.inverse_transform_vector(&a_earth),
+                ));
+            }
+        }
+        self.aid_fix = Some((t_s, v_earth_m_s));
+    }
+
+    /// External aid as a known earth-frame linear acceleration (m/s², in `settings.frame`) at
+    /// `t_s`, e.g. from a navigation solution; held in the sensor frame until
+    /// [`EkfSettings::aid_timeout_s`] after `t_s`. See [`Self::aid_velocity`].
+    pub fn aid_acceleration(&mut self, t_s: f64, a_earth_m_s2: Vector3<T>) {
+        if t_s.is_finite() && a_earth_m_s2.iter().all(|x| x.is_finite()) && self.initialised {
+            self.aid_acc = Some((
+                t_s + self.settings.aid_timeout_s,
+                self.q.inverse_transform_vector(&a_earth_m_s2),
+            ));
+        }
+    }
+
+    /// The linear acceleration of the external aid valid at `t_s`, if any. The aid needs the
+    /// heading (to turn the earth-frame acceleration into the sensor frame), so it is used
+    /// only with the magnetometer and once the heading has been initialised.
+    fn aid_at(&self, t_s: f64) -> Option<Vector3<T>> {
+        if !(self.settings.use_mag && self.heading_initialised) {
+            return None;
+        }
+        self.aid_acc
+            .and_then(|(until, a)| (t_s <= until).then_some(a))
     }
 
     /// Processes one sample and also fills `record` with what the smoother needs.
@@ -412,6 +483,7 @@ impl<T: Real> Ekf<T> {
 
         // ---- propagation -------------------------------------------------------------
         let omega = s.gyr - self.bias;
+        self.last_omega = omega;
         let rot = self.q.to_rotation_matrix().into_inner();
         let m = rot * dt;
         let mut q_theta = (self.p.gyro_var_density + self.p.scale_var * omega.norm_squared()) * dt;
@@ -459,7 +531,9 @@ impl<T: Real> Ekf<T> {
         };
 
         // ---- accelerometer low-pass in the almost-inertial frame --------------------------
-        let f_inst = self.q * s.acc;
+        // With an external aid, its linear acceleration is removed: what is left is −g.
+        let aid = self.aid_at(s.t_s).unwrap_or_else(Vector3::zeros);
+        let f_inst = self.q * (s.acc - aid);
         self.lpf_age_s += dt;
         // One first-order stage of τ, or two cascaded stages of τ/2 each (a critically damped
         // second-order low-pass with the same mean delay and a −40 dB/decade roll-off). A

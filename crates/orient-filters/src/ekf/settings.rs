@@ -81,6 +81,14 @@ pub struct EkfSettings {
     /// s. Default 3.0.
     pub acc_max_reject_s: f64,
 
+    /// External aid ([`super::Ekf::aid_velocity`]): longest interval between two velocity
+    /// fixes whose difference is used as the linear acceleration, s. Default 1.0 (GPS at
+    /// ≥ 1 Hz).
+    pub aid_max_interval_s: f64,
+    /// External aid: how long a linear acceleration from the aid holds after its fix, s; after
+    /// that the filter is unaided again. Default 1.0.
+    pub aid_timeout_s: f64,
+
     /// Density of the low-frequency error of the magnetometer heading, °/√Hz. Default 0.15.
     pub mag_heading_noise_deg_rt_hz: f64,
     /// Delay of the magnetometer behind the gyro, s: each magnetometer sample is brought to
@@ -166,6 +174,8 @@ impl Default for EkfSettings {
             acc_adapt_scale_g: 0.2,
             acc_gate_g: 0.5,
             acc_max_reject_s: 3.0,
+            aid_max_interval_s: 1.0,
+            aid_timeout_s: 1.0,
             mag_heading_noise_deg_rt_hz: 0.15,
             mag_delay_s: 0.0,
             mag_declination_deg: 0.0,

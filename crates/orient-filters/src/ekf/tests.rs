@@ -234,16 +234,34 @@ fn heading_update_never_tilts() {
 
 /// 30 s coordinated turn with 0.3 g centripetal acceleration, unaided by anything but the
 /// sensors. Reports what the filter does; asserts only that it stays usable.
-fn turn<T: Real>() -> (f64, f64) {
+/// With `gps`, a velocity fix every 0.2 s (5 Hz) with 0.05 m/s noise per axis aids the filter.
+/// Returns the worst inclination error during the turn and the error 30 s after it, °.
+fn turn<T: Real>(gps: bool) -> (f64, f64) {
+    let (w, a, _) = turn_rms::<T>(gps);
+    (w, a)
+}
+
+/// [`turn`] plus the RMS inclination error over the last 20 s of the turn, °.
+fn turn_rms<T: Real>(gps: bool) -> (f64, f64, f64) {
     let dt = 0.01;
     let mut sim = Sim::new(4, dt);
     sim.gyr_noise = 0.01f64.to_radians();
     sim.acc_noise = 0.002;
     sim.mag_noise = 0.1;
-    let mut f = Ekf::<T>::new(EkfSettings::default().without_mag());
+    // Unaided the magnetometer does not matter for the tilt (6D); the aid needs the heading
+    // to turn the earth-frame acceleration into the sensor frame (9D).
+    let settings = if gps {
+        EkfSettings::default()
+    } else {
+        EkfSettings::default().without_mag()
+    };
+    let mut f = Ekf::<T>::new(settings);
     let rate = 0.2; // rad/s: a 31 s full circle
     let mut worst = 0.0f64;
     let mut after = 0.0f64;
+    let mut vel = Vector3::new(0.3 * G / rate, 0.0, 0.0); // 14.7 m/s along body x
+    let mut fix_rng = Rng::new(77);
+    let (mut sum2, mut n) = (0.0, 0);
     for k in 0..7000 {
         let t = k as f64 * dt;
         let turning = (5.0..35.0).contains(&t);
@@ -254,19 +272,33 @@ fn turn<T: Real>() -> (f64, f64) {
         } else {
             (Vector3::zeros(), Vector3::zeros())
         };
-        let e = f.update(&sim.step::<T>(w, a, Vector3::zeros()));
+        let sample = sim.step::<T>(w, a, Vector3::zeros());
+        vel += a * dt;
+        if gps && k % 20 == 0 {
+            f.aid_velocity(sample.t_s, (vel + fix_rng.vec3(0.05)).map(T::c));
+        }
+        let e = f.update(&sample);
         if turning {
-            worst = worst.max(errors(&e.q, &sim.q).1);
+            let i = errors(&e.q, &sim.q).1;
+            worst = worst.max(i);
+            if t >= 15.0 {
+                sum2 += i * i;
+                n += 1;
+            }
         }
         after = errors(&e.q, &sim.q).1;
     }
-    (worst.to_degrees(), after.to_degrees())
+    (
+        worst.to_degrees(),
+        after.to_degrees(),
+        (sum2 / n as f64).sqrt().to_degrees(),
+    )
 }
 
 #[test]
 fn sustained_turn_at_0_3_g() {
-    let (w64, a64) = turn::<f64>();
-    let (w32, a32) = turn::<f32>();
+    let (w64, a64) = turn::<f64>(false);
+    let (w32, a32) = turn::<f32>(false);
     std::println!(
         "30 s turn at 0.3 g (0.2 rad/s), 6D: worst inclination error f64 {w64:.2}°, f32 \
          {w32:.2}°; 30 s after the turn {a64:.2}° / {a32:.2}°"
@@ -276,6 +308,26 @@ fn sustained_turn_at_0_3_g() {
     // the apparent-gravity angle atan(0.3) = 16.7° plus lag. It must recover afterwards.
     assert!(w64 < 30.0 && w32 < 30.0, "{w64} {w32}");
     assert!(a64 < 1.5 && a32 < 1.5, "{a64} {a32}");
+}
+
+/// The same turn with a 5 Hz GPS velocity as external aid (the GP9's solution): the
+/// centripetal acceleration is removed from the specific force and the tilt stays right.
+#[test]
+fn sustained_turn_with_velocity_aid() {
+    let (w64, _, r64) = turn_rms::<f64>(true);
+    let (w32, _, r32) = turn_rms::<f32>(true);
+    let (_, _, r_unaided) = turn_rms::<f64>(false);
+    std::println!(
+        "30 s turn at 0.3 g with a 5 Hz velocity aid (0.05 m/s noise, 9D): inclination error \
+         RMS over the last 20 s {r64:.3}° (f32 {r32:.3}°, unaided {r_unaided:.2}°), worst \
+         {w64:.2}° (f32 {w32:.2}°)"
+    );
+    // The worst case follows the instant the 0.3 g step starts: the difference of two
+    // fixes lags the true acceleration by up to one fix interval, and the low-pass keeps
+    // that error for a few seconds (a real vehicle does not reach 0.3 g in one step).
+    assert!(w64 < 1.5 && w32 < 1.5, "{w64} {w32}");
+    assert!(r64 < 0.2 && r32 < 0.2, "{r64} {r32}");
+    assert!(r_unaided > 10.0, "{r_unaided}");
 }
 
 /// Settles within 2 s from arbitrary starting attitudes while moving.
