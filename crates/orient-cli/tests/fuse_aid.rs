@@ -3,40 +3,9 @@
 //! true calibration uses them, and the tilt stays right; without them (`--no-aid`) the filter
 //! tilts towards the apparent gravity, as every unaided AHRS does.
 
-use std::path::Path;
-use std::process::{Command, Output};
+mod fuse_support;
 
-fn orient(args: &[&str], dir: &Path) -> Output {
-    Command::new(env!("CARGO_BIN_EXE_orient"))
-        .args(args)
-        .current_dir(dir)
-        .output()
-        .unwrap()
-}
-
-fn ok(out: &Output) -> String {
-    let stdout = String::from_utf8_lossy(&out.stdout).to_string();
-    assert!(
-        out.status.success(),
-        "{stdout}{}",
-        String::from_utf8_lossy(&out.stderr)
-    );
-    stdout
-}
-
-/// `(total, heading, inclination)` from the summary line of `orient fuse`.
-fn errors(stdout: &str) -> [f64; 3] {
-    let line = stdout
-        .lines()
-        .find(|l| l.starts_with("error against the reference"))
-        .expect("a reference line");
-    let mut v = [0.0; 3];
-    for (i, key) in ["total ", "heading ", "inclination "].iter().enumerate() {
-        let rest = &line[line.find(key).unwrap() + key.len()..];
-        v[i] = rest[..rest.find('°').unwrap()].parse().unwrap();
-    }
-    v
-}
+use fuse_support::{errors, ok, orient};
 
 #[test]
 fn velocity_fixes_keep_the_tilt_in_a_long_turn() {

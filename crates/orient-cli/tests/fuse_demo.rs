@@ -1,35 +1,9 @@
 //! The main job and `orient fuse` as a user runs them: the bundled real log, the output columns,
 //! frames, and wrong input.
 
-use std::path::Path;
-use std::process::{Command, Output};
+mod fuse_support;
 
-fn orient(args: &[&str], dir: &Path) -> Output {
-    Command::new(env!("CARGO_BIN_EXE_orient"))
-        .args(args)
-        .current_dir(dir)
-        .output()
-        .unwrap()
-}
-
-const EXCERPT: &str = concat!(
-    env!("CARGO_MANIFEST_DIR"),
-    "/../../data/broad_excerpt/01_undisturbed_slow_rotation_A_25-85s.csv"
-);
-
-/// `(total, heading, inclination)` from the summary line of `orient fuse`.
-fn errors(stdout: &str) -> [f64; 3] {
-    let line = stdout
-        .lines()
-        .find(|l| l.starts_with("error against the reference"))
-        .expect("a reference line");
-    let mut v = [0.0; 3];
-    for (i, key) in ["total ", "heading ", "inclination "].iter().enumerate() {
-        let rest = &line[line.find(key).unwrap() + key.len()..];
-        v[i] = rest[..rest.find('°').unwrap()].parse().unwrap();
-    }
-    v
-}
+use fuse_support::{EXCERPT, errors, orient};
 
 #[test]
 fn demo_scores_every_filter_on_the_bundled_log() {
