@@ -86,7 +86,7 @@ const PARAM_NAMES: [&str; 9] = [
 ];
 
 /// `T K` from the parameter vector `[α_yz, α_zy, α_zx, k_x, k_y, k_z, b_x, b_y, b_z]`.
-fn correction_matrix(p: &[f64]) -> Matrix3<f64> {
+pub(crate) fn correction_matrix(p: &[f64]) -> Matrix3<f64> {
     let t = Matrix3::new(1.0, -p[0], p[1], 0.0, 1.0, -p[2], 0.0, 0.0, 1.0);
     t * Matrix3::from_diagonal(&Vector3::new(p[3], p[4], p[5]))
 }
@@ -95,6 +95,30 @@ fn residuals(p: &[f64], means: &[Vector3<f64>], g: f64) -> DVector<f64> {
     let c = correction_matrix(p);
     let b = Vector3::new(p[6], p[7], p[8]);
     DVector::from_iterator(means.len(), means.iter().map(|a| (c * (a - b)).norm() - g))
+}
+
+/// Residuals multiplied by the per-pose weights `√(N_i / N̄)`.
+fn weighted_residuals(p: &[f64], means: &[Vector3<f64>], w: &[f64], g: f64) -> DVector<f64> {
+    let mut r = residuals(p, means, g);
+    for (v, w) in r.iter_mut().zip(w) {
+        *v *= w;
+    }
+    r
+}
+
+/// Per-pose weights `√(N_i / N̄)` from the sample counts of the spans (all 1 without spans).
+/// With white noise of the same density in every pose the mean of pose `i` has variance
+/// `σ²/N_i`, so these weights make the least-squares fit the maximum-likelihood one (a long
+/// initial rest then counts for what it is worth instead of as one short pose).
+fn pose_weights(spans: &[StaticInterval], n: usize) -> Vec<f64> {
+    if spans.len() != n || spans.iter().any(|s| s.is_empty()) {
+        return vec![1.0; n];
+    }
+    let mean = spans.iter().map(|s| s.len() as f64).sum::<f64>() / n as f64;
+    spans
+        .iter()
+        .map(|s| (s.len() as f64 / mean).sqrt())
+        .collect()
 }
 
 /// Number of orientations that differ by more than `angle_deg`.
@@ -200,7 +224,9 @@ fn dilution(j: &DMatrix<f64>, scale: &[f64]) -> Vec<f64> {
 
 /// Calibrates the accelerometer from the raw means of static poses (at least
 /// `config.min_poses` distinct orientations). `spans` (optional, same length) are the sample
-/// ranges of the poses, copied into the report.
+/// ranges of the poses: they are copied into the report and weight each pose by its number of
+/// samples (`√(N_i/N̄)`, the maximum-likelihood weighting of means of white noise); without
+/// them every pose counts the same.
 pub fn calibrate_accel(
     means: &[Vector3<f64>],
     spans: &[StaticInterval],
@@ -261,6 +287,7 @@ pub fn calibrate_accel(
         g / p0[5],
     ];
 
+    let w = pose_weights(spans, means.len());
     let mut free = [true; 9];
     let mut report = QualityReport {
         residual_unit: "m/s²",
@@ -279,7 +306,7 @@ pub fn calibrate_accel(
         let x0 = DVector::from_iterator(idx.len(), idx.iter().map(|&i| p0[i]));
         let tx = DVector::from_iterator(idx.len(), idx.iter().map(|&i| typical[i]));
         let sol = lm::minimize(
-            |x| Some(residuals(&expand(x), means, g)),
+            |x| Some(weighted_residuals(&expand(x), means, &w, g)),
             x0,
             &tx,
             config.max_iterations,
@@ -288,7 +315,7 @@ pub fn calibrate_accel(
         iterations += sol.iterations;
         let p = expand(&sol.params);
         // Full Jacobian (all nine parameters) at the solution, and at the reference design.
-        let f_all = |x: &DVector<f64>| Some(residuals(x.as_slice(), means, g));
+        let f_all = |x: &DVector<f64>| Some(weighted_residuals(x.as_slice(), means, &w, g));
         let px = DVector::from_column_slice(&p);
         let step = DVector::from_iterator(9, typical.iter().map(|t| 1e-6 * t));
         let j = lm::numeric_jacobian(&f_all, &px, &step, means.len()).expect("finite");
@@ -433,6 +460,20 @@ pub(crate) fn split_gain(
     Ok((m, s))
 }
 
+/// One threshold multiple tried by [`calibrate_accel_from_log`].
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct ThresholdTrial {
+    /// The multiple of the initial rest's variance.
+    pub multiple: f64,
+    /// Static intervals found.
+    pub poses: usize,
+    /// Distinct orientations among them ([`AccelCalibConfig::distinct_angle_deg`]).
+    pub distinct: usize,
+    /// The per-pose error estimate [`sigma_per_pose`] of the fit, m/s² (∞ when the fit failed
+    /// or has no degree of freedom left).
+    pub sigma_per_pose: f64,
+}
+
 /// Result of [`calibrate_accel_from_log`].
 #[derive(Clone, Debug, PartialEq)]
 pub struct AccelLogCalibration {
@@ -440,12 +481,45 @@ pub struct AccelLogCalibration {
     pub calibration: AccelCalibration,
     /// The static intervals used.
     pub intervals: Vec<StaticInterval>,
-    /// The threshold multiple that gave the smallest residual.
+    /// The threshold multiple chosen.
     pub threshold_multiple: f64,
+    /// Every multiple tried, in the order given.
+    pub trials: Vec<ThresholdTrial>,
+}
+
+/// The per-pose error estimate of a fit, `σ̂ = RMS·√(n/(n − p))`: the RMS of the residuals
+/// `‖a_i‖ − g` over the `n` poses per degree of freedom (`p` identifiable parameters; ∞
+/// without a degree of freedom left).
+pub fn sigma_per_pose(calibration: &AccelCalibration) -> f64 {
+    let r = &calibration.report;
+    let n = r.per_pose.len();
+    let p = r
+        .parameters
+        .iter()
+        .filter(|q| q.identifiable)
+        .count()
+        .max(1);
+    if n <= p {
+        return f64::INFINITY;
+    }
+    r.rms_residual * (n as f64 / (n - p) as f64).sqrt()
 }
 
 /// Tedaldi's full procedure on a raw log: static detection for each threshold multiple in
-/// `multiples`, a calibration for each, and the one with the smallest RMS residual.
+/// `multiples`, a calibration for each, and the choice among them.
+///
+/// Tedaldi keep the multiple with the smallest residual. But a low threshold splits short
+/// poses below the minimum length and drops them, and a fit to few poses always has a small
+/// residual (10 poses leave one degree of freedom for 9 parameters); the stretches it keeps
+/// are also the quietest ones, so even the residual per degree of freedom,
+/// [`sigma_per_pose`] (`σ̂ = RMS·√(n/(n − p))`), can come out lower than with every pose
+/// found. A high threshold lets intervals reach into the motion, which raises `σ̂`. So:
+/// 1. the fits whose `σ̂` exceeds 1.5× the median `σ̂` of all fits are set aside (spoilt by
+///    motion);
+/// 2. of the rest, those with the most distinct orientations
+///    ([`AccelCalibConfig::distinct_angle_deg`]) are kept (no pose lost);
+/// 3. of those, the smallest `σ̂` wins (longer intervals average more noise away), ties going
+///    to more poses.
 pub fn calibrate_accel_from_log(
     acc_raw: &[Vector3<f64>],
     rate_hz: f64,
@@ -453,8 +527,9 @@ pub fn calibrate_accel_from_log(
     multiples: &[f64],
     config: &AccelCalibConfig,
 ) -> Result<AccelLogCalibration, CalibError> {
-    let mut best: Option<AccelLogCalibration> = None;
+    let mut fits: Vec<(f64, usize, AccelLogCalibration)> = Vec::new();
     let mut last_err = None;
+    let mut trials = Vec::new();
     for &k in multiples {
         let cfg = StaticDetectConfig {
             threshold_multiple: k,
@@ -462,25 +537,50 @@ pub fn calibrate_accel_from_log(
         };
         let det = detect_static(acc_raw, rate_hz, &cfg)?;
         let means: Vec<Vector3<f64>> = det.intervals.iter().map(|iv| iv.mean(acc_raw)).collect();
-        match calibrate_accel(&means, &det.intervals, config) {
-            Ok(c) => {
-                if best
-                    .as_ref()
-                    .is_none_or(|b| c.report.rms_residual < b.calibration.report.rms_residual)
-                {
-                    best = Some(AccelLogCalibration {
-                        calibration: c,
-                        intervals: det.intervals,
-                        threshold_multiple: k,
-                    });
-                }
-            }
+        let distinct = distinct_orientations(&means, config.distinct_angle_deg);
+        let fit = calibrate_accel(&means, &det.intervals, config);
+        let sigma = fit.as_ref().map_or(f64::INFINITY, sigma_per_pose);
+        trials.push(ThresholdTrial {
+            multiple: k,
+            poses: det.intervals.len(),
+            distinct,
+            sigma_per_pose: sigma,
+        });
+        match fit {
+            Ok(c) => fits.push((
+                sigma,
+                distinct,
+                AccelLogCalibration {
+                    calibration: c,
+                    intervals: det.intervals,
+                    threshold_multiple: k,
+                    trials: Vec::new(),
+                },
+            )),
             Err(e) => last_err = Some(e),
         }
     }
-    best.ok_or_else(|| {
-        last_err.unwrap_or_else(|| {
+    let mut finite: Vec<f64> = fits.iter().map(|f| f.0).filter(|s| s.is_finite()).collect();
+    finite.sort_by(f64::total_cmp);
+    let median = finite
+        .get(finite.len() / 2)
+        .copied()
+        .unwrap_or(f64::INFINITY);
+    let chosen = fits
+        .into_iter()
+        .filter(|f| !median.is_finite() || f.0 <= 1.5 * median)
+        .min_by(|a, b| {
+            b.1.cmp(&a.1)
+                .then(a.0.total_cmp(&b.0))
+                .then(b.2.intervals.len().cmp(&a.2.intervals.len()))
+        });
+    match chosen {
+        Some((_, _, mut b)) => {
+            b.trials = trials;
+            Ok(b)
+        }
+        None => Err(last_err.unwrap_or_else(|| {
             CalibError::invalid("no threshold multiple given", "pass e.g. [1, 2, …, 10]")
-        })
-    })
+        })),
+    }
 }

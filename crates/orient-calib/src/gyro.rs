@@ -377,20 +377,44 @@ pub fn fit_g_sensitivity(
     })
 }
 
-/// `model` with the acceleration sensitivity of `fit`: `C_ag` set and the bias replaced by the
-/// g-free bias `β` of the same fit (the bias at rest of a single pose contains `C_ag a` of
-/// that pose).
+/// `model` with the acceleration sensitivity of `fit`, whose poses were recorded at about
+/// `temp_c` (`None`: the model's reference temperature), from the raw gyro means.
+///
+/// The fit determines two things: `C_ag`, and the g-free bias `β` *at the session's
+/// temperature* (each pose's bias at rest contains `C_ag a` of that pose, which the fit
+/// separates). It says nothing about how the bias changes with temperature, so a thermal
+/// model `β(T)` of `model` (from `orient calibrate thermal`) keeps its shape: every axis'
+/// polynomial is shifted by the constant `β_fit − β(temp_c)`, so that it passes through the
+/// fitted bias at the session's temperature. (The shape itself was fitted at one pose and
+/// so contains that pose's constant `C_ag a`; the shift removes exactly that.) Misalignment
+/// and sensitivity are kept.
 pub fn with_g_sensitivity(
     model: &GyroModel<f64>,
     fit: &GSensitivityFit,
+    temp_c: Option<f64>,
 ) -> Result<GyroModel<f64>, CalibError> {
+    if temp_c.is_some_and(|t| !t.is_finite()) {
+        return Err(CalibError::invalid(
+            "the session temperature is not finite",
+            "pass the mean temperature of the poses in °C, or None",
+        ));
+    }
     let i = &model.intrinsic;
+    let old = i.bias();
+    let offset = fit.bias - old.eval(temp_c);
+    let shift = |p: &orient_core::models::ThermalPoly<f64>, d: f64| {
+        let mut c = p.coeffs().to_vec();
+        c[0] += d;
+        let (lo, hi) = p.range();
+        orient_core::models::ThermalPoly::new(&c, p.t_ref(), lo, hi)
+    };
+    let bias = ThermalVec3 {
+        x: shift(&old.x, offset.x)?,
+        y: shift(&old.y, offset.y)?,
+        z: shift(&old.z, offset.z)?,
+    };
     Ok(GyroModel {
-        intrinsic: IntrinsicModel::new(
-            *i.misalignment(),
-            *i.sensitivity(),
-            ThermalVec3::constant(fit.bias),
-        )?,
+        intrinsic: IntrinsicModel::new(*i.misalignment(), *i.sensitivity(), bias)?,
         g_sensitivity: fit.g_sensitivity,
     })
 }

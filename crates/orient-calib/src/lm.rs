@@ -58,13 +58,6 @@ pub(crate) fn minimize<F>(
 where
     F: Fn(&DVector<f64>) -> Option<DVector<f64>>,
 {
-    let bad_start = || {
-        CalibError::invalid(
-            format!("{what}: the residuals are not finite at the initial guess"),
-            "check the nominal values (scale, bias) given to the calibration",
-        )
-    };
-    let finite = |v: &DVector<f64>| v.iter().all(|x| x.is_finite());
     let step_of = |x: &DVector<f64>| {
         DVector::from_iterator(
             x.len(),
@@ -73,14 +66,42 @@ where
                 .map(|(v, t)| 1e-6 * v.abs().max(t.abs()).max(1e-12)),
         )
     };
+    let jac = |x: &DVector<f64>, m: usize| numeric_jacobian(&f, x, &step_of(x), m);
+    minimize_with_jacobian(&f, jac, x0, max_iterations, what)
+}
+
+/// [`minimize`] with a caller-supplied Jacobian `jac(x, m)` (`m` residuals), for problems
+/// whose structure makes a column-by-column finite difference wasteful.
+pub(crate) fn minimize_with_jacobian<F, J>(
+    f: F,
+    jacobian: J,
+    x0: DVector<f64>,
+    max_iterations: usize,
+    what: &str,
+) -> Result<LmSolution, CalibError>
+where
+    F: Fn(&DVector<f64>) -> Option<DVector<f64>>,
+    J: Fn(&DVector<f64>, usize) -> Option<DMatrix<f64>>,
+{
+    let bad_start = || {
+        CalibError::invalid(
+            format!("{what}: the residuals are not finite at the initial guess"),
+            "check the nominal values (scale, bias) given to the calibration",
+        )
+    };
+    let finite = |v: &DVector<f64>| v.iter().all(|x| x.is_finite());
     let mut x = x0;
     let mut r = f(&x).filter(finite).ok_or_else(bad_start)?;
     let m = r.len();
-    let mut jac = numeric_jacobian(&f, &x, &step_of(&x), m).ok_or_else(bad_start)?;
+    let mut jac = jacobian(&x, m)
+        .filter(|j| j.iter().all(|v| v.is_finite()))
+        .ok_or_else(bad_start)?;
     let mut cost = 0.5 * r.norm_squared();
     let mut a = jac.transpose() * &jac;
     let mut g = jac.transpose() * &r;
-    let mut mu = 1e-3 * a.diagonal().max();
+    // The damping is Marquardt's, scaled by diag(JᵀJ), so its factor is dimensionless
+    // (Nielsen's τ·max diag(JᵀJ) is for damping by the identity).
+    let mut mu = 1e-3;
     let mut nu = 2.0;
     for it in 1..=max_iterations {
         if g.amax() <= 1e-14 * (1.0 + cost) {
@@ -121,7 +142,7 @@ where
                     x = x_new;
                     r = r_new;
                     cost = cost_new;
-                    jac = numeric_jacobian(&f, &x, &step_of(&x), m).ok_or_else(|| {
+                    jac = jacobian(&x, m).ok_or_else(|| {
                         CalibError::not_converged(
                             format!("{what}: residuals became non-finite near the solution"),
                             "collect more static poses spread over all orientations",

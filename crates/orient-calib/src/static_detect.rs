@@ -183,6 +183,75 @@ pub fn detect_static(
     })
 }
 
+/// χ² (3 degrees of freedom) above which a gyro sample counts as moving: 16.27, exceeded by
+/// a static sample with probability 0.001.
+pub const GYRO_MOTION_CHI2: f64 = 16.27;
+
+/// Moves the edges of accelerometer-detected static intervals to where the gyro says the
+/// motion starts and stops.
+///
+/// The sliding variance window of [`detect_static`] cuts about half a window off each end of
+/// every pose (samples lost), and a generous threshold lets an interval reach a few samples
+/// into the slow start of the next move (samples that bias the pose mean). The gyro sees
+/// rotation from its first sample: a sample is static when
+/// `Σ_k ((ω_k − b_k)/σ_k)² < GYRO_MOTION_CHI2` (`b`, `σ` the gyro bias and per-sample noise at
+/// rest, raw units). Each edge is first pulled in past moving samples, then pushed out over
+/// static ones, by at most `max_shift` samples either way (so a hand-held session whose gyro
+/// shows tremor keeps the accelerometer's intervals), never across a neighbouring interval.
+pub fn refine_with_gyro(
+    intervals: &[StaticInterval],
+    gyr_raw: &[Vector3<f64>],
+    bias: &Vector3<f64>,
+    noise_sd: &Vector3<f64>,
+    max_shift: usize,
+) -> Result<Vec<StaticInterval>, CalibError> {
+    if noise_sd.iter().any(|v| !(v.is_finite() && *v > 0.0)) || bias.iter().any(|v| !v.is_finite())
+    {
+        return Err(CalibError::invalid(
+            "gyro bias and noise for edge refinement must be finite, noise positive",
+            "estimate them from the initial rest (mean and standard deviation)",
+        ));
+    }
+    if intervals
+        .iter()
+        .any(|iv| iv.is_empty() || iv.end > gyr_raw.len())
+        || intervals.windows(2).any(|w| w[1].start < w[0].end)
+    {
+        return Err(CalibError::invalid(
+            "static intervals must be non-empty, ordered, disjoint and inside the gyro log",
+            "pass the intervals found by detect_static on the same log",
+        ));
+    }
+    let still =
+        |k: usize| (gyr_raw[k] - bias).component_div(noise_sd).norm_squared() < GYRO_MOTION_CHI2;
+    let mut out: Vec<StaticInterval> = Vec::with_capacity(intervals.len());
+    for (i, iv) in intervals.iter().enumerate() {
+        let lower = out.last().map_or(0, |p| p.end);
+        let upper = intervals.get(i + 1).map_or(gyr_raw.len(), |n| n.start);
+        let (mut s, mut e) = (iv.start, iv.end);
+        // Pull in past moving samples, keeping at least one sample.
+        while s + 1 < e && iv.start + max_shift > s && !still(s) {
+            s += 1;
+        }
+        while e > s + 1 && e + max_shift > iv.end && !still(e - 1) {
+            e -= 1;
+        }
+        // Push out over static samples, if the edge did not move in.
+        if s == iv.start {
+            while s > lower && s + max_shift > iv.start && still(s - 1) {
+                s -= 1;
+            }
+        }
+        if e == iv.end {
+            while e < upper && e < iv.end + max_shift && still(e) {
+                e += 1;
+            }
+        }
+        out.push(StaticInterval { start: s, end: e });
+    }
+    Ok(out)
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -215,5 +284,55 @@ mod tests {
         assert!(d.intervals[1].len() > 250, "{:?}", d.intervals);
         let short = detect_static(&acc[..500], rate, &cfg).unwrap_err();
         assert_eq!(short.kind(), crate::error::ErrorKind::InsufficientData);
+    }
+
+    #[test]
+    fn gyro_moves_the_edges_to_the_motion() {
+        // Gyro noise σ = 1 per axis around a bias of 5; rest 0..100, rotation 100..130 (rate
+        // 40), rest 130..250.
+        let mut s = 11u64;
+        let mut noise = || {
+            s = s
+                .wrapping_mul(6364136223846793005)
+                .wrapping_add(1442695040888963407);
+            // Uniform on ±√3: unit variance, never beyond the χ² gate on its own.
+            ((s >> 11) as f64 / (1u64 << 53) as f64 - 0.5) * 2.0 * 3f64.sqrt() * 0.9
+        };
+        let bias = Vector3::repeat(5.0);
+        let gyr: Vec<Vector3<f64>> = (0..250)
+            .map(|k| {
+                let w = if (100..130).contains(&k) { 40.0 } else { 0.0 };
+                bias + Vector3::new(w + noise(), noise(), noise())
+            })
+            .collect();
+        // The accelerometer's intervals: the first one trimmed short, the second reaching 3
+        // samples into the motion.
+        let ivs = [
+            StaticInterval { start: 0, end: 90 },
+            StaticInterval {
+                start: 127,
+                end: 240,
+            },
+        ];
+        let sd = Vector3::repeat(1.0);
+        let r = refine_with_gyro(&ivs, &gyr, &bias, &sd, 20).unwrap();
+        assert_eq!(r[0], StaticInterval { start: 0, end: 100 });
+        assert_eq!(
+            r[1],
+            StaticInterval {
+                start: 130,
+                end: 250
+            }
+        );
+        // At most `max_shift` samples either way.
+        let r = refine_with_gyro(&ivs, &gyr, &bias, &sd, 4).unwrap();
+        assert_eq!(r[0].end, 94);
+        assert_eq!(r[1].start, 130);
+        assert_eq!(r[1].end, 244);
+        // Bad inputs are refused.
+        let e = refine_with_gyro(&ivs, &gyr, &bias, &Vector3::zeros(), 4).unwrap_err();
+        assert_eq!(e.kind(), crate::error::ErrorKind::InvalidInput);
+        let e = refine_with_gyro(&ivs, &gyr[..200], &bias, &sd, 4).unwrap_err();
+        assert_eq!(e.kind(), crate::error::ErrorKind::InvalidInput);
     }
 }

@@ -28,6 +28,13 @@ pub enum OrderSelection {
         /// Number of folds (≥ 2).
         folds: usize,
     },
+    /// Exactly this order (at most 5), no selection. The data must still determine it: the
+    /// span must reach [`ThermalFitConfig::min_span_c`] and hold at least `order + 2` distinct
+    /// temperatures (one degree of freedom beyond the coefficients), else the fit is refused.
+    Fixed {
+        /// The polynomial order.
+        order: usize,
+    },
 }
 
 /// Options of [`fit_thermal_poly`].
@@ -41,6 +48,9 @@ pub struct ThermalFitConfig {
     pub min_span_c: f64,
     /// Order selection rule.
     pub selection: OrderSelection,
+    /// Two temperatures closer than this count as one when the distinct temperatures are
+    /// counted (an order `p` needs `p + 2` of them), °C.
+    pub resolution_c: f64,
 }
 
 impl Default for ThermalFitConfig {
@@ -50,8 +60,25 @@ impl Default for ThermalFitConfig {
             max_order: 5,
             min_span_c: 5.0,
             selection: OrderSelection::Bic,
+            resolution_c: 0.1,
         }
     }
+}
+
+/// Number of temperatures that differ from each other by more than `resolution` (greedy
+/// over the sorted values).
+fn distinct_temperatures(temps: &[f64], resolution: f64) -> usize {
+    let mut t = temps.to_vec();
+    t.sort_by(f64::total_cmp);
+    let mut count = 0;
+    let mut last = f64::NEG_INFINITY;
+    for v in t {
+        if v - last > resolution {
+            count += 1;
+            last = v;
+        }
+    }
+    count
 }
 
 /// One fitted axis.
@@ -63,7 +90,8 @@ pub struct ThermalFit {
     pub order: usize,
     /// RMS residual of the chosen fit, in the unit of the values.
     pub rms_residual: f64,
-    /// The selection score of every order tried (lower is better).
+    /// The selection score of every order tried (lower is better), from the lowest order
+    /// tried (order 0, or the fixed order).
     pub scores: Vec<f64>,
 }
 
@@ -120,10 +148,53 @@ pub fn fit_thermal_poly(
     }
     let h = span / 2.0;
     let x: Vec<f64> = temps_c.iter().map(|t| (t - t_ref) / h).collect();
-    let max_order = config.max_order.min(MAX_TERMS - 1).min(n.saturating_sub(2));
+    if !(config.resolution_c.is_finite() && config.resolution_c >= 0.0) {
+        return Err(CalibError::invalid(
+            format!(
+                "temperature resolution {} °C is not usable",
+                config.resolution_c
+            ),
+            "pass a resolution ≥ 0 °C (e.g. 0.1)",
+        ));
+    }
+    let distinct = distinct_temperatures(temps_c, config.resolution_c);
+    let orders = match config.selection {
+        OrderSelection::Fixed { order } => {
+            if order >= MAX_TERMS {
+                return Err(CalibError::invalid(
+                    format!(
+                        "polynomial order {order} is above the {} supported",
+                        MAX_TERMS - 1
+                    ),
+                    format!("ask for an order 0 … {}", MAX_TERMS - 1),
+                ));
+            }
+            if distinct < order + 2 {
+                return Err(CalibError::insufficient(
+                    format!(
+                        "an order-{order} fit needs {} distinct temperatures (at {:.2} °C \
+                         resolution) but the data hold {distinct} over {span:.2} °C",
+                        order + 2,
+                        config.resolution_c
+                    ),
+                    "record over a wider temperature range, or ask for a lower order",
+                ));
+            }
+            order..=order
+        }
+        _ => {
+            let max_order = config
+                .max_order
+                .min(MAX_TERMS - 1)
+                .min(n.saturating_sub(2))
+                .min(distinct.saturating_sub(2));
+            0..=max_order
+        }
+    };
+    let first_order = *orders.start();
     let mut scores = Vec::new();
     let mut fits = Vec::new();
-    for order in 0..=max_order {
+    for order in orders {
         let Some(c) = lsq(&x, values, order) else {
             break;
         };
@@ -136,6 +207,7 @@ pub fn fit_thermal_poly(
         let nf = n as f64;
         let ll = nf * (rss.max(1e-300) / nf).ln();
         let score = match config.selection {
+            OrderSelection::Fixed { .. } => 0.0,
             OrderSelection::Bic => ll + p * nf.ln(),
             OrderSelection::Aicc => {
                 if nf - p - 1.0 <= 0.0 {
@@ -177,12 +249,13 @@ pub fn fit_thermal_poly(
         scores.push(score);
         fits.push((c, rss));
     }
-    let (order, _) = scores
+    let (index, _) = scores
         .iter()
         .enumerate()
         .min_by(|a, b| a.1.total_cmp(b.1))
         .ok_or_else(|| CalibError::degenerate("no polynomial could be fitted", "check the data"))?;
-    let (c, rss) = &fits[order];
+    let order = first_order + index;
+    let (c, rss) = &fits[index];
     let coeffs: Vec<f64> = c
         .iter()
         .enumerate()
@@ -297,5 +370,53 @@ mod tests {
         assert!(fit_scale_vs_temperature(&temps[..2], &scales[..2], &cfg).is_err());
         let e = fit_thermal_poly(&t[..20], &y[..20], &ThermalFitConfig::default()).unwrap_err();
         assert_eq!(e.kind(), crate::error::ErrorKind::InsufficientData);
+    }
+
+    #[test]
+    fn a_forced_order_is_fitted_and_refused_without_enough_temperatures() {
+        let t: Vec<f64> = (0..200).map(|i| 5.0 + i as f64 * 0.25).collect();
+        let y: Vec<f64> = t
+            .iter()
+            .map(|t| {
+                let d = t - 30.0;
+                0.1 + 1e-3 * d - 2e-5 * d * d + 3e-7 * d * d * d
+            })
+            .collect();
+        for order in [0, 1, 3, 5] {
+            let cfg = ThermalFitConfig {
+                selection: OrderSelection::Fixed { order },
+                ..Default::default()
+            };
+            let f = fit_thermal_poly(&t, &y, &cfg).unwrap();
+            assert_eq!(f.order, order);
+            assert_eq!(f.scores.len(), 1);
+            if order >= 3 {
+                assert!(f.rms_residual < 1e-12, "{}", f.rms_residual);
+            } else {
+                assert!(f.rms_residual > 1e-6, "order {order} cannot fit a cubic");
+            }
+        }
+        // Three distinct temperatures (a 20 °C span) carry an order-1 fit, not an order-2 one.
+        let t3: Vec<f64> = (0..30).map(|i| [10.0, 20.0, 30.0][i % 3]).collect();
+        let y3: Vec<f64> = t3.iter().map(|t| 0.5 + 0.01 * t).collect();
+        let fixed = |order| ThermalFitConfig {
+            selection: OrderSelection::Fixed { order },
+            ..Default::default()
+        };
+        assert_eq!(fit_thermal_poly(&t3, &y3, &fixed(1)).unwrap().order, 1);
+        let e = fit_thermal_poly(&t3, &y3, &fixed(2)).unwrap_err();
+        assert_eq!(e.kind(), crate::error::ErrorKind::InsufficientData);
+        assert!(
+            e.to_string().contains("needs 4 distinct temperatures"),
+            "{e}"
+        );
+        // Automatic selection stays within what the temperatures support.
+        let auto = fit_thermal_poly(&t3, &y3, &ThermalFitConfig::default()).unwrap();
+        assert!(auto.order <= 1 && auto.scores.len() == 2);
+        // A span below the minimum is refused whatever the order; order 6 is out of range.
+        let e = fit_thermal_poly(&t[..10], &y[..10], &fixed(1)).unwrap_err();
+        assert_eq!(e.kind(), crate::error::ErrorKind::InsufficientData);
+        let e = fit_thermal_poly(&t, &y, &fixed(6)).unwrap_err();
+        assert_eq!(e.kind(), crate::error::ErrorKind::InvalidInput);
     }
 }

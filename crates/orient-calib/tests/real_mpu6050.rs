@@ -23,11 +23,7 @@ fn mpu6050_ten_poses() {
     let Some(dir) = common::shared_data("mpu6050_multipose") else {
         return;
     };
-    let rows = common::read_numeric_csv(&dir.join("multipose_calibration.csv"), 4);
-    let acc = common::vec3s(&rows, 0);
-    let gyr = common::vec3s(&rows, 3);
-    let rate = 100.0;
-    let t: Vec<f64> = (0..rows.len()).map(|i| i as f64 / rate).collect();
+    let common::Recording { t, acc, gyr, rate } = common::mpu6050_session(&dir);
     let detect = StaticDetectConfig {
         init_s: 30.0,
         window_s: 1.0,
@@ -119,5 +115,58 @@ fn mpu6050_ten_poses() {
             (kg[i] / published_gyr[6 + i] - 1.0).abs() <= 0.01,
             "gyro scale {i}"
         );
+    }
+}
+
+/// The whole session on the 10-pose MPU-6050 recording: the joint refinement must not claim
+/// misalignments the poses cannot determine (Tedaldi's stage holds them at zero; the joint fit
+/// keeps them there), and keeps the published scales.
+#[test]
+fn mpu6050_session_with_joint_refinement() {
+    use orient_calib::session::{SessionConfig, calibrate_session};
+    let Some(dir) = common::shared_data("mpu6050_multipose") else {
+        return;
+    };
+    let common::Recording { t, acc, gyr, rate } = common::mpu6050_session(&dir);
+    let cfg = SessionConfig {
+        detect: StaticDetectConfig {
+            init_s: 30.0,
+            window_s: 1.0,
+            min_interval_s: 1.0,
+            ..Default::default()
+        },
+        ..Default::default()
+    };
+    let res = calibrate_session(&acc, &gyr, &t, rate, &cfg).unwrap();
+    println!("notes {:?}, joint error {:?}", res.notes, res.joint_error);
+    let j = res.joint.as_ref().expect("joint refinement");
+    let k = j.accel.correction.diagonal();
+    let published_acc = column(&dir.join("upstream_results/params_acc.csv"));
+    println!(
+        "joint: χ²/dof {:.2}, K {:.4e} {:.4e} {:.4e}, misalignment {:?}, 1σ {:?}, unidentifiable {:?}",
+        j.chi2_per_dof,
+        k.x,
+        k.y,
+        k.z,
+        j.accel.misalignment_rad,
+        j.std_dev.accel_misalignment_rad,
+        j.accel.report.unidentifiable()
+    );
+    for i in 0..3 {
+        assert!(
+            (k[i] / published_acc[3 + i] - 1.0).abs() <= 0.01,
+            "accel scale {i}"
+        );
+    }
+    let held = j.accel.report.unidentifiable();
+    assert!(
+        held.iter().any(|n| n.starts_with("misalignment")),
+        "{held:?}"
+    );
+    for (i, q) in j.accel.report.parameters.iter().take(3).enumerate() {
+        if !q.identifiable {
+            assert_eq!(j.accel.misalignment_rad[i], 0.0);
+            assert_eq!(j.std_dev.accel_misalignment_rad[i], 0.0);
+        }
     }
 }

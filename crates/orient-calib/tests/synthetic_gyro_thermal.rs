@@ -53,7 +53,7 @@ fn g_sensitivity_from_twelve_static_poses() {
         assert!(fit.report.condition_number < 10.0);
         // The completed model reads zero rate on every static pose (within the noise of a
         // 10 s mean, 0.0032 °/s per axis).
-        let model = with_g_sensitivity(&s.gyro, &fit).unwrap();
+        let model = with_g_sensitivity(&s.gyro, &fit, None).unwrap();
         for (g, a) in gyr_means.iter().zip(&acc_means) {
             assert!(model.correct(g, a, None).amax() < 0.015 * DEG);
         }
@@ -146,4 +146,66 @@ fn bias_versus_temperature_over_a_warm_up() {
     .unwrap_err();
     assert_eq!(e.kind(), ErrorKind::InsufficientData);
     assert!(e.to_string().contains("wider temperature range"), "{e}");
+}
+
+/// `with_g_sensitivity` keeps a thermal bias model: a warm-up fit at one pose gives
+/// `β(T) + C_ag a₀`; a g-sensitivity session at 35 °C must leave the cubic shape and move its
+/// offset so that the bias is the g-free `β(T)` at every temperature.
+#[test]
+fn g_sensitivity_keeps_the_thermal_bias_model() {
+    use orient_core::models::{IntrinsicModel, ThermalPoly, ThermalVec3};
+    let c_ag = Matrix3::new(
+        2e-5, -1e-5, 3e-5, 0.5e-5, -2e-5, 1e-5, -3e-5, 1.5e-5, 2.5e-5,
+    );
+    let cubic = |b0: f64, k: f64| {
+        ThermalPoly::new(&[b0, 1e-4 * k, -2e-6 * k, 3e-8 * k], 30.0, 5.0, 60.0).unwrap()
+    };
+    let beta = ThermalVec3 {
+        x: cubic(0.01, 1.0),
+        y: cubic(-0.02, -0.5),
+        z: cubic(0.005, 2.0),
+    };
+    let a0 = Vector3::new(0.0, 0.0, -G);
+    let shifted = |p: &ThermalPoly<f64>, d: f64| {
+        let mut c = p.coeffs().to_vec();
+        c[0] += d;
+        ThermalPoly::new(&c, p.t_ref(), 5.0, 60.0).unwrap()
+    };
+    let off = c_ag * a0;
+    let warm_up_bias = ThermalVec3 {
+        x: shifted(&beta.x, off.x),
+        y: shifted(&beta.y, off.y),
+        z: shifted(&beta.z, off.z),
+    };
+    let m = IntrinsicModel::new(
+        Matrix3::identity(),
+        ThermalVec3::constant(Vector3::repeat(1.0)),
+        warm_up_bias,
+    )
+    .unwrap();
+    let thermal_model = GyroModel {
+        intrinsic: m,
+        g_sensitivity: Matrix3::zeros(),
+    };
+    // The session: 12 poses at 35 °C, noise free.
+    let t_session = 35.0;
+    let acc_means: Vec<Vector3<f64>> = synth::sphere_directions(12).iter().map(|u| u * G).collect();
+    let gyr_means: Vec<Vector3<f64>> = acc_means
+        .iter()
+        .map(|a| beta.eval(Some(t_session)) + c_ag * a)
+        .collect();
+    let fit = fit_g_sensitivity(&gyr_means, &acc_means).unwrap();
+    let model = with_g_sensitivity(&thermal_model, &fit, Some(t_session)).unwrap();
+    assert!((model.g_sensitivity - c_ag).amax() < 1e-12);
+    for (axis, p) in model.intrinsic.bias().axes().iter().enumerate() {
+        assert_eq!(p.order(), 3, "axis {axis} keeps its cubic");
+        assert_eq!(p.range(), (5.0, 60.0));
+    }
+    for t in [5.0, 20.0, 35.0, 47.5, 60.0] {
+        let d = model.intrinsic.bias().eval(Some(t)) - beta.eval(Some(t));
+        assert!(d.amax() < 1e-12, "bias at {t} °C off by {d:?}");
+    }
+    // A non-finite session temperature is refused.
+    let e = with_g_sensitivity(&thermal_model, &fit, Some(f64::NAN)).unwrap_err();
+    assert_eq!(e.kind(), ErrorKind::InvalidInput);
 }

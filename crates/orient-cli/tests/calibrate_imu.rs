@@ -42,6 +42,11 @@ fn imu_recovers_the_simulated_calibration_and_keeps_other_sections() {
     );
     assert!(out.contains("condition number"), "{out}");
     assert!(out.contains("identifiable"), "{out}");
+    assert!(
+        out.contains("static interval edges refined with the gyro"),
+        "{out}"
+    );
+    assert!(out.contains("joint maximum likelihood"), "{out}");
     assert_png(&d.join("res.png"));
     assert_png(&d.join("res-gyro.png"));
 
@@ -63,8 +68,15 @@ fn imu_recovers_the_simulated_calibration_and_keeps_other_sections() {
     assert!(max_diff(&sa, &sa_true) < 1.5e-3, "accel sensitivity");
     assert!(max_diff(&ba, &ba_true) < 0.01, "accel bias, m/s²");
     assert!(max_diff(&sg, &sg_true) < 5e-3, "gyro sensitivity");
-    // The bias at rest also holds C_ag·a of the first pose (≤ 0.05 °/s per g).
-    assert!(max_diff(&bg, &bg_true) < 1.5e-3, "gyro bias, rad/s");
+    // The joint refinement estimates C_ag (typical_mems: up to 0.05 °/s per g), so the bias is
+    // the g-free one.
+    assert!(max_diff(&bg, &bg_true) < 3e-4, "gyro bias, rad/s");
+    let cag_err = (got.gyro.g_sensitivity - truth.gyro.g_sensitivity).amax();
+    println!(
+        "C_ag {} (true {}), max error {cag_err:.3e} rad/s per m/s²",
+        got.gyro.g_sensitivity, truth.gyro.g_sensitivity
+    );
+    assert!(cag_err < 1.5e-5, "C_ag error {cag_err}");
     // Corrected specific force of a tilted sample of gravity has |a| = g.
     let raw = truth.accel.intrinsic.gain(t)
         * orient_core::Vector3::new(3.0, -4.0, 8.0).normalize()
@@ -79,6 +91,31 @@ fn imu_recovers_the_simulated_calibration_and_keeps_other_sections() {
     let base = orient_io::calfile::CalFile::load(d.join("mp_true.toml")).unwrap();
     let cal = orient_io::calfile::CalFile::load(d.join("cal.toml")).unwrap();
     assert_eq!(cal.magnetometer, base.magnetometer);
+
+    // --no-joint: Tedaldi's two stages only, C_ag zero, the bias at rest (which holds C_ag·a
+    // of the first pose).
+    let out = ok(
+        &[
+            "calibrate",
+            "imu",
+            "mp.csv",
+            "-o",
+            "tedaldi.toml",
+            "--init-rest",
+            "2.5",
+            "--no-joint",
+        ],
+        d,
+    );
+    assert!(!out.contains("joint maximum likelihood"), "{out}");
+    assert!(
+        out.contains("`orient calibrate gsens` separates them"),
+        "{out}"
+    );
+    let ted = model(&d.join("tedaldi.toml"));
+    assert_eq!(ted.gyro.g_sensitivity, orient_core::Matrix3::zeros());
+    assert!(max_diff(&ted.gyro.intrinsic.bias().eval(t), &bg_true) < 1.5e-3);
+    assert!(max_diff(&ted.accel.intrinsic.sensitivity().eval(t), &sa_true) < 1.5e-3);
 
     // --no-gyro leaves the gyroscope section of the (now existing) output untouched.
     ok(

@@ -124,3 +124,63 @@ fn thermal_refuses_a_small_span_and_a_log_without_temperature() {
     assert!(e.contains("temp_c"), "{e}");
     assert!(!d.join("x.toml").exists());
 }
+
+/// `--order N` forces the polynomial order (a cubic truth fitted as a line and as a quintic);
+/// a span too small for a fit is still refused, and so is an order above 5.
+#[test]
+fn thermal_order_can_be_forced() {
+    let dir = tempfile::tempdir().unwrap();
+    let d = dir.path();
+    simulate(d, "warm", WARM_UP);
+    for order in ["1", "5"] {
+        let out = ok(
+            &[
+                "calibrate",
+                "thermal",
+                "warm.csv",
+                "-o",
+                &format!("o{order}.toml"),
+                "--order",
+                order,
+            ],
+            d,
+        );
+        let forced = format!("order {order} (forced by --order)");
+        assert_eq!(out.matches(&forced).count(), 3, "{out}");
+        let m = model(&d.join(format!("o{order}.toml")));
+        for p in m.gyro.intrinsic.bias().axes() {
+            assert_eq!(p.order().to_string(), order);
+        }
+    }
+    let cold = WARM_UP
+        .replace("hold_s = 900.0", "hold_s = 60.0")
+        .replace("end_c = 60.0", "end_c = 6.0");
+    simulate(d, "cold", &cold);
+    let e = fails(
+        &[
+            "calibrate",
+            "thermal",
+            "cold.csv",
+            "-o",
+            "x.toml",
+            "--order",
+            "2",
+        ],
+        d,
+    );
+    assert!(e.contains("wider temperature range"), "{e}");
+    let e = fails(
+        &[
+            "calibrate",
+            "thermal",
+            "warm.csv",
+            "-o",
+            "x.toml",
+            "--order",
+            "6",
+        ],
+        d,
+    );
+    assert!(e.contains("--order must be auto or an order 0-5"), "{e}");
+    assert!(!d.join("x.toml").exists());
+}

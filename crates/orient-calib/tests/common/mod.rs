@@ -47,3 +47,36 @@ pub fn mean_max(v: &[f64]) -> (f64, f64) {
         v.iter().cloned().fold(f64::NEG_INFINITY, f64::max),
     )
 }
+
+/// A recording in memory: time stamps (s), accelerometer and gyro rows, sampling rate (Hz).
+pub struct Recording {
+    pub t: Vec<f64>,
+    pub acc: Vec<Vector3<f64>>,
+    pub gyr: Vec<Vector3<f64>>,
+    pub rate: f64,
+}
+
+/// The imu_tk Xsens session (`t, acc xyz, gyr xyz` in raw counts, time stamps in s).
+pub fn xsens_session(dir: &std::path::Path) -> Recording {
+    let rows = read_numeric_csv(&dir.join("xsens_imu.csv"), 0);
+    let t: Vec<f64> = rows.iter().map(|r| r[0]).collect();
+    let rate = (t.len() - 1) as f64 / (t[t.len() - 1] - t[0]);
+    Recording {
+        acc: vec3s(&rows, 1),
+        gyr: vec3s(&rows, 4),
+        t,
+        rate,
+    }
+}
+
+/// The 10-pose MPU-6050 session (`acc xyz, gyr xyz` at 100 Hz, no time column).
+pub fn mpu6050_session(dir: &std::path::Path) -> Recording {
+    let rows = read_numeric_csv(&dir.join("multipose_calibration.csv"), 4);
+    let rate = 100.0;
+    Recording {
+        t: (0..rows.len()).map(|i| i as f64 / rate).collect(),
+        acc: vec3s(&rows, 0),
+        gyr: vec3s(&rows, 3),
+        rate,
+    }
+}

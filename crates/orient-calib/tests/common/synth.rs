@@ -145,3 +145,23 @@ pub fn session(
 pub fn seeded(seed: u64) -> StdRng {
     StdRng::seed_from_u64(seed)
 }
+
+/// Upper-triangular `U` (positive diagonal) and rotation `Q` with `C = Q U` (QR).
+pub fn qr_canonical(c: &Matrix3<f64>) -> (Matrix3<f64>, Matrix3<f64>) {
+    let qr = c.qr();
+    let (mut q, mut u) = (qr.q(), qr.r());
+    for i in 0..3 {
+        if u[(i, i)] < 0.0 {
+            u.row_mut(i).neg_mut();
+            q.column_mut(i).neg_mut();
+        }
+    }
+    (q, u)
+}
+
+/// Scales (diagonal of the gain) and unit-diagonal misalignment of a correction matrix.
+pub fn split(c: &Matrix3<f64>) -> (Vector3<f64>, Matrix3<f64>) {
+    let g = c.try_inverse().unwrap();
+    let s = g.diagonal();
+    (s, g * Matrix3::from_diagonal(&s.map(|v| 1.0 / v)))
+}

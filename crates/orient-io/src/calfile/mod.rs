@@ -379,3 +379,73 @@ fn intrinsic(
     let b = ctx.thermal(&format!("{section}.bias"), bias, 0.0, k_raw)?;
     IntrinsicModel::new(m, s, b).map_err(|e| ctx.model_error(section, e))
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::log::{AccUnit, GyrUnit, MagUnit};
+    use orient_core::Vector3;
+
+    /// Whatever the raw units, `from_model` writes the outputs in SI (`m_s2`, `rad_s`, `ut`) and
+    /// each raw-side number (sensitivity per SI output unit, bias) in the raw unit it names.
+    #[test]
+    fn from_model_writes_si_outputs_for_any_raw_unit() {
+        let mut model = ImuModel::<f64>::identity();
+        // A model on the reader's SI input: accelerometer bias 0.1 m/s², gyro bias 0.01 rad/s,
+        // magnetometer bias 2 µT.
+        let intr = |b: f64| {
+            IntrinsicModel::new(
+                orient_core::Matrix3::identity(),
+                ThermalVec3::constant(Vector3::repeat(1.0)),
+                ThermalVec3::constant(Vector3::repeat(b)),
+            )
+            .unwrap()
+        };
+        model.accel.intrinsic = intr(0.1);
+        model.gyro.intrinsic = intr(0.01);
+        model.mag = MagModel::new(
+            intr(2.0),
+            Vector3::zeros(),
+            orient_core::Matrix3::identity(),
+        )
+        .unwrap();
+        for raw in [
+            LogUnits::default(),
+            LogUnits {
+                acc: AccUnit::G,
+                gyr: GyrUnit::DegPerSec,
+                mag: MagUnit::Gauss,
+                ..LogUnits::default()
+            },
+        ] {
+            let f = CalFile::from_model(&model, &raw);
+            let (a, g, m) = (
+                f.accelerometer.as_ref().unwrap(),
+                f.gyroscope.as_ref().unwrap(),
+                f.magnetometer.as_ref().unwrap(),
+            );
+            assert_eq!(
+                (a.unit, g.unit, m.unit),
+                (
+                    AccUnit::MetersPerSec2,
+                    GyrUnit::RadPerSec,
+                    MagUnit::MicroTesla
+                )
+            );
+            assert_eq!(
+                (a.raw_unit, g.raw_unit, m.raw_unit),
+                (raw.acc, raw.gyr, raw.mag)
+            );
+            use crate::log::units::ColumnUnit;
+            let k = raw.acc.to_si();
+            match (&a.bias, &a.sensitivity) {
+                (Some(Thermal::Constant(b)), Some(Thermal::Constant(s))) => {
+                    assert!((b[0] - 0.1 / k).abs() < 1e-15, "{b:?}");
+                    assert!((s[0] - 1.0 / k).abs() < 1e-15, "{s:?}");
+                }
+                other => panic!("constant sections expected, got {other:?}"),
+            }
+            assert_eq!(f.to_model().unwrap(), model);
+        }
+    }
+}

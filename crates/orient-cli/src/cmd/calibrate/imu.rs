@@ -6,10 +6,11 @@ use super::recording::{Needs, Recording, StaticOpts, fmt_matrix, fmt_vec, print_
 use crate::cmd::common::InputOpts;
 use anyhow::{Context, Result};
 use orient_calib::accel_multipos::{
-    AccelCalibConfig, AccelLogCalibration, calibrate_accel, calibrate_accel_from_log,
+    AccelCalibConfig, AccelCalibration, AccelLogCalibration, calibrate_accel_from_log,
 };
-use orient_calib::gyro::{GyroCalibConfig, calibrate_gyro_rotations, gyro_bias_at_rest};
-use orient_calib::static_detect::{StaticDetectConfig, detect_static};
+use orient_calib::gyro::{GyroCalibConfig, GyroCalibration};
+use orient_calib::joint::JointConfig;
+use orient_calib::session::{SessionConfig, calibrate_session};
 use orient_core::Vector3;
 use orient_core::models::ImuModel;
 use orient_io::calfile::CalFile;
@@ -25,9 +26,20 @@ Record: the sensor at rest for --init-rest seconds (30-50 s), then 12 or more st
 2-5 s each (every axis up, down and tilted; hand-held is fine if it stays still), turning the \
 sensor by hand from pose to pose. Static poses are found by the accelerometer variance (the \
 threshold is searched over 1-10× the initial rest's variance); the accelerometer terms minimise \
-the deviation of |a| from gravity over the poses; the gyro bias is the mean of the initial rest, \
-and its scale and misalignment make the integrated rotation between consecutive poses carry the \
-measured gravity direction onto the next one.
+the deviation of |a| from gravity over the poses (each pose weighted by its samples); the gyro \
+bias is the mean of the initial rest, and its scale and misalignment make the integrated rotation \
+between consecutive poses carry the measured gravity direction onto the next one. Of the \
+thresholds tried, the fits whose per-pose residual per degree of freedom (sigma) is within 1.5x \
+the median are kept (the others reach into the motion), then those with the most distinct \
+orientations (a low threshold drops poses), then the smallest sigma.
+
+With the gyro, the pose edges are then moved to where the gyro sees the motion start and stop \
+(--no-refine-edges to keep the accelerometer's), and both sensors are refined jointly by \
+maximum likelihood (--no-joint to skip): accelerometer terms, gyro terms, gyro bias and \
+g-sensitivity C_ag (--no-g-sensitivity holds it at zero), and every pose's orientation, fitted \
+to each pose's mean specific force (3-D, not only its norm), each pose's gyro mean and the \
+gyro-integrated rotation between consecutive poses, each weighted by its noise. On a 36-pose \
+session this narrows the accelerometer errors by 15-25 % (simulated).
 
 The report gives the residuals (|a| - g per pose in mg, gravity-direction error per rotation in \
 degrees), the condition number, the dilution of precision of every parameter (a parameter the \
@@ -52,6 +64,17 @@ pub struct Args {
     /// Calibrate the accelerometer only (the gyroscope section of the file is kept).
     #[arg(long)]
     pub no_gyro: bool,
+    /// Skip the joint accelerometer + gyro maximum-likelihood refinement (keep Tedaldi's two
+    /// stages).
+    #[arg(long)]
+    pub no_joint: bool,
+    /// In the joint refinement, hold the gyro's g-sensitivity C_ag at zero (by default it is
+    /// estimated from the static gyro means and the rotations and written to the file).
+    #[arg(long)]
+    pub no_g_sensitivity: bool,
+    /// Keep the accelerometer-detected pose edges (do not move them with the gyro).
+    #[arg(long)]
+    pub no_refine_edges: bool,
     /// Nominal gyro scale, rad/s per raw unit (data sheet); searched when absent.
     #[arg(long, value_name = "RAD_S")]
     pub gyro_nominal: Option<f64>,
@@ -60,65 +83,54 @@ pub struct Args {
     pub plot: Option<PathBuf>,
 }
 
-/// Tedaldi's threshold search with a different choice among the multiples than
-/// [`calibrate_accel_from_log`], which keeps the smallest RMS residual: a low threshold splits
-/// short poses below the minimum length and drops them, and with 9 parameters a fit to few
-/// poses always has a small residual (10 poses leave 1 degree of freedom). Here the residual is
-/// compared per degree of freedom, `σ̂ = RMS·√(n/(n−9))`, the estimate of the per-pose error,
-/// and the smallest wins (ties: more poses).
-fn select_threshold(
-    rec: &Recording,
-    detect: &StaticDetectConfig,
-    multiples: &[f64],
-    cfg: &AccelCalibConfig,
-) -> Result<AccelLogCalibration, orient_calib::CalibError> {
-    let sigma = |f: &AccelLogCalibration| {
-        let n = f.intervals.len() as f64;
-        if n > 9.0 {
-            f.calibration.report.rms_residual * (n / (n - 9.0)).sqrt()
-        } else {
-            f64::INFINITY
-        }
-    };
-    let mut fits = Vec::new();
-    for &k in multiples {
-        let d = StaticDetectConfig {
-            threshold_multiple: k,
-            ..*detect
-        };
-        let det = detect_static(&rec.acc, rec.rate_hz, &d)?;
-        let means: Vec<Vector3<f64>> = det.intervals.iter().map(|iv| iv.mean(&rec.acc)).collect();
-        if let Ok(c) = calibrate_accel(&means, &det.intervals, cfg) {
-            fits.push(AccelLogCalibration {
-                calibration: c,
-                intervals: det.intervals,
-                threshold_multiple: k,
-            });
-        }
-    }
+/// Prints the threshold search of the accelerometer stage.
+fn print_trials(res: &AccelLogCalibration) {
     let mg = 1000.0 / orient_core::STANDARD_GRAVITY;
     println!(
-        "threshold search (× the initial rest's variance: poses, per-pose residual σ̂): {}",
-        fits.iter()
-            .map(|f| format!(
-                "{}×: {}, {:.3} mg",
-                f.threshold_multiple,
-                f.intervals.len(),
-                sigma(f) * mg
-            ))
+        "threshold search (× the initial rest's variance: poses, distinct orientations, \
+         per-pose residual σ̂): {}",
+        res.trials
+            .iter()
+            .map(|t| if t.sigma_per_pose.is_finite() {
+                format!(
+                    "{}×: {} ({}), {:.3} mg",
+                    t.multiple,
+                    t.poses,
+                    t.distinct,
+                    t.sigma_per_pose * mg
+                )
+            } else {
+                format!("{}×: {} ({}), no fit", t.multiple, t.poses, t.distinct)
+            })
             .collect::<Vec<_>>()
             .join("; ")
     );
-    let chosen = fits.into_iter().min_by(|a, b| {
-        sigma(a)
-            .total_cmp(&sigma(b))
-            .then(b.intervals.len().cmp(&a.intervals.len()))
-    });
-    match chosen {
-        Some(c) => Ok(c),
-        // No multiple gave a calibration: the library's search reports why.
-        None => calibrate_accel_from_log(&rec.acc, rec.rate_hz, detect, multiples, cfg),
-    }
+}
+
+/// Prints an accelerometer calibration.
+fn print_accel(c: &AccelCalibration, unit: &str) {
+    let s = c.model.intrinsic.sensitivity().eval(None);
+    println!("  sensitivity {} {unit} per m/s²", fmt_vec(&s));
+    println!("  bias        {} {unit}", fmt_vec(&c.bias));
+    println!(
+        "  misalignment α_yz {:+.4}°, α_zy {:+.4}°, α_zx {:+.4}°",
+        c.misalignment_rad[0].to_degrees(),
+        c.misalignment_rad[1].to_degrees(),
+        c.misalignment_rad[2].to_degrees()
+    );
+}
+
+/// Prints a gyro calibration.
+fn print_gyro(g: &GyroCalibration, bias: &Vector3<f64>, unit: &str) {
+    println!(
+        "  sensitivity {} {unit} per rad/s",
+        fmt_vec(&g.model.intrinsic.sensitivity().eval(None))
+    );
+    println!("  bias        {} {unit}", fmt_vec(bias));
+    println!(
+        "  misalignment M_g {}",
+        fmt_matrix(g.model.intrinsic.misalignment())
+    );
 }
 
 /// Runs `orient calibrate imu`.
@@ -143,77 +155,137 @@ pub fn run(a: Args) -> Result<()> {
         gravity_m_s2: a.gravity,
         ..AccelCalibConfig::default()
     };
-    let res = select_threshold(&rec, &detect, &multiples, &cfg)
-        .with_context(|| format!("accelerometer calibration of {}", rec.path.display()))?;
-    let c = &res.calibration;
-    let s = c.model.intrinsic.sensitivity().eval(None);
-    let unit = rec.units.acc;
-    println!(
-        "accelerometer: {} static poses (threshold {}× the initial rest's variance), {} samples at {:.2} Hz",
-        res.intervals.len(),
-        res.threshold_multiple,
-        rec.len(),
-        rec.rate_hz
-    );
-    println!("  sensitivity {} {unit} per m/s²", fmt_vec(&s));
-    println!("  bias        {} {unit}", fmt_vec(&c.bias));
-    println!(
-        "  misalignment α_yz {:+.4}°, α_zy {:+.4}°, α_zx {:+.4}°",
-        c.misalignment_rad[0].to_degrees(),
-        c.misalignment_rad[1].to_degrees(),
-        c.misalignment_rad[2].to_degrees()
-    );
-    print_report(
-        &c.report,
-        "|a| - g",
-        (1000.0 / orient_core::STANDARD_GRAVITY, "mg"),
-    );
-
-    let mut model = ImuModel {
-        accel: c.model,
-        ..ImuModel::identity()
-    };
+    let unit = rec.units.acc.to_string();
+    let mg = (1000.0 / orient_core::STANDARD_GRAVITY, "mg");
+    let mut model = ImuModel::identity();
     let mut gyro_residuals = None;
-    if !a.no_gyro {
-        let n_init = ((a.statics.init_rest * rec.rate_hz) as usize).min(rec.len());
-        let bias = gyro_bias_at_rest(&rec.gyr[..n_init])?;
-        let dirs: Vec<Vector3<f64>> = res
-            .intervals
-            .iter()
-            .map(|iv| c.correction * (iv.mean(&rec.acc) - c.bias))
-            .collect();
-        let gcfg = GyroCalibConfig {
-            nominal_rad_s_per_raw: a.gyro_nominal,
-            ..GyroCalibConfig::default()
-        };
-        let g = calibrate_gyro_rotations(&rec.gyr, &rec.t_s, &dirs, &res.intervals, &bias, &gcfg)
-            .with_context(|| format!("gyro calibration of {}", rec.path.display()))?;
-        let gu = rec.units.gyr;
+    let accel_report;
+    let poses;
+    // Plot labels and the file's comment: Tedaldi's residuals, or the joint fit's.
+    let mut labels = ("|a| - g", "gravity-direction error after each rotation");
+    let mut method = "Tedaldi multi-position";
+    if a.no_gyro {
+        let res = calibrate_accel_from_log(&rec.acc, rec.rate_hz, &detect, &multiples, &cfg)
+            .with_context(|| format!("accelerometer calibration of {}", rec.path.display()))?;
+        print_trials(&res);
+        let c = &res.calibration;
         println!(
-            "gyroscope: bias from the first {:.1} s at rest, scale and misalignment from {} rotations",
+            "accelerometer: {} static poses (threshold {}× the initial rest's variance), {} samples at {:.2} Hz",
+            res.intervals.len(),
+            res.threshold_multiple,
+            rec.len(),
+            rec.rate_hz
+        );
+        print_accel(c, &unit);
+        print_report(&c.report, "|a| - g", mg);
+        model.accel = c.model;
+        accel_report = c.report.clone();
+        poses = res.intervals.len();
+    } else {
+        let config = SessionConfig {
+            detect,
+            multiples,
+            accel: cfg,
+            gyro: GyroCalibConfig {
+                nominal_rad_s_per_raw: a.gyro_nominal,
+                ..GyroCalibConfig::default()
+            },
+            refine_edges: !a.no_refine_edges,
+            joint: (!a.no_joint).then(|| JointConfig {
+                gravity_m_s2: a.gravity,
+                estimate_g_sensitivity: !a.no_g_sensitivity,
+                ..JointConfig::default()
+            }),
+        };
+        let res = calibrate_session(&rec.acc, &rec.gyr, &rec.t_s, rec.rate_hz, &config)
+            .with_context(|| {
+                format!("accelerometer + gyro calibration of {}", rec.path.display())
+            })?;
+        print_trials(&res.detection);
+        for n in &res.notes {
+            println!("{n}");
+        }
+        let c = &res.accel_tedaldi;
+        println!(
+            "accelerometer (Tedaldi, |a| = g): {} static poses (threshold {}× the initial rest's variance), {} samples at {:.2} Hz",
+            res.intervals.len(),
+            res.detection.threshold_multiple,
+            rec.len(),
+            rec.rate_hz
+        );
+        print_accel(c, &unit);
+        print_report(&c.report, "|a| - g", mg);
+        let gu = rec.units.gyr.to_string();
+        let g = &res.gyro_tedaldi;
+        println!(
+            "gyroscope (Tedaldi): bias from the first {:.1} s at rest, scale and misalignment from {} rotations",
             a.statics.init_rest,
             g.report.per_pose.len()
         );
-        println!(
-            "  sensitivity {} {gu} per rad/s",
-            fmt_vec(&g.model.intrinsic.sensitivity().eval(None))
-        );
-        println!("  bias        {} {gu}", fmt_vec(&bias));
-        println!(
-            "  misalignment M_g {}",
-            fmt_matrix(g.model.intrinsic.misalignment())
-        );
+        print_gyro(g, &res.gyro_bias_rest, &gu);
         print_report(&g.report, "gravity direction after rotation", (1.0, "°"));
-        println!(
-            "  note: the bias includes the gyro's g-sensitivity at the initial pose; \
-             `orient calibrate gsens` separates them"
-        );
-        gyro_residuals = Some(g.report.per_pose.iter().map(|p| p.residual).collect());
-        model.gyro = g.model;
+        if let Some(e) = &res.joint_error {
+            println!("warning: joint refinement failed, Tedaldi's results are kept: {e}");
+        }
+        if let Some(j) = &res.joint {
+            let sd = &j.std_dev;
+            println!(
+                "joint maximum likelihood (accelerometer means + gyro rotations): χ²/dof {:.3}, \
+                 noise per sample: accelerometer {} {unit}, gyro {} {gu}",
+                j.chi2_per_dof,
+                fmt_vec(&j.accel_noise_raw),
+                fmt_vec(&j.gyro_noise_raw)
+            );
+            println!("accelerometer (joint):");
+            print_accel(&j.accel, &unit);
+            println!(
+                "  1σ: bias {} {unit}, scale {} ppm, misalignment ({:.4}, {:.4}, {:.4}) mrad",
+                fmt_vec(&sd.accel_bias),
+                fmt_vec(&(sd.accel_scale_rel * 1e6)),
+                sd.accel_misalignment_rad[0] * 1e3,
+                sd.accel_misalignment_rad[1] * 1e3,
+                sd.accel_misalignment_rad[2] * 1e3
+            );
+            print_report(&j.accel.report, "3-D gravity residual", mg);
+            println!("gyroscope (joint):");
+            print_gyro(&j.gyro, &j.gyro_bias, &gu);
+            println!(
+                "  1σ: scale {} ppm, bias {} {gu}",
+                fmt_vec(&(sd.gyro_scale_rel * 1e6)),
+                fmt_vec(&sd.gyro_bias)
+            );
+            if !a.no_g_sensitivity {
+                println!(
+                    "  C_ag {} {gu} per m/s² (1σ at most {:.3e})",
+                    fmt_matrix(&j.gyro.model.g_sensitivity),
+                    sd.g_sensitivity_max
+                );
+            }
+            print_report(&j.gyro.report, "rotation residual", (1.0, "°"));
+        }
+        if res.joint.is_none() || a.no_g_sensitivity {
+            println!(
+                "  note: the gyro bias includes the gyro's g-sensitivity at the initial pose; \
+                 `orient calibrate gsens` separates them"
+            );
+        }
+        if res.joint.is_some() {
+            labels = (
+                "3-D gravity residual",
+                "rotation residual (integrated vs fitted)",
+            );
+            method = "Tedaldi multi-position + joint maximum likelihood";
+        }
+        let (ac, gc) = (res.accel(), res.gyro());
+        model.accel = ac.model;
+        model.gyro = gc.model;
+        gyro_residuals = Some(gc.report.per_pose.iter().map(|p| p.residual).collect());
+        accel_report = ac.report.clone();
+        poses = res.intervals.len();
     }
 
     if let Some(p) = &a.plot {
-        save_plot(p, &rec, &c.report, gyro_residuals)?;
+        save_plot(p, &rec, &accel_report, gyro_residuals, labels)?;
     }
 
     let mut cal = a.out.base_file()?;
@@ -230,8 +302,8 @@ pub fn run(a: Args) -> Result<()> {
     a.out.save(
         cal,
         format!(
-            "orient calibrate imu (Tedaldi multi-position, {} poses of {})",
-            res.intervals.len(),
+            "orient calibrate imu ({method}, {} poses of {})",
+            poses,
             rec.path.display()
         ),
     )
@@ -242,12 +314,13 @@ fn save_plot(
     rec: &Recording,
     acc_report: &orient_calib::QualityReport,
     gyro_residuals: Option<Vec<f64>>,
+    (acc_label, gyro_label): (&str, &str),
 ) -> Result<()> {
     let mg = 1000.0 / orient_core::STANDARD_GRAVITY;
     let label = |start: usize| format!("{:.0}s", rec.t_s.get(start).copied().unwrap_or(0.0));
     let acc_plot = orient_plot::PoseResidualPlot {
-        title: format!("Accelerometer |a| - g per pose: {}", rec.path.display()),
-        y_label: "|a| - g [mg]".into(),
+        title: format!("Accelerometer {acc_label} per pose: {}", rec.path.display()),
+        y_label: format!("{acc_label} [mg]"),
         pose_labels: acc_report.per_pose.iter().map(|p| label(p.start)).collect(),
         series: vec![orient_plot::ResidualSeries {
             name: "after calibration".into(),
@@ -265,11 +338,8 @@ fn save_plot(
         let gp = sibling(path, "gyro");
         let n = res.len();
         let plot = orient_plot::PoseResidualPlot {
-            title: format!(
-                "Gyro: gravity-direction error after each rotation: {}",
-                rec.path.display()
-            ),
-            y_label: "direction error [°]".into(),
+            title: format!("Gyro: {gyro_label}: {}", rec.path.display()),
+            y_label: format!("{gyro_label} [°]"),
             pose_labels: (1..=n).map(|i| format!("{i}->{}", i + 1)).collect(),
             series: vec![orient_plot::ResidualSeries {
                 name: "after calibration".into(),

@@ -20,8 +20,9 @@ temperature column.
 Record: the sensor still (any one orientation) from a cold start until it is warm, or in a \
 climate chamber over the operating range: at least 5 °C of span, ideally 30 °C or more. The \
 samples are averaged into 100 temperature bins; each axis gets a polynomial in (T - T_ref), \
-T_ref the middle of the range, whose order is chosen by BIC (or fixed with --order). Outside \
-the recorded range the bias is held at its edge value.
+T_ref the middle of the range, whose order is chosen by BIC up to --max-order, or forced with \
+--order N (refused when the data hold fewer than N + 2 distinct temperatures). Outside the \
+recorded range the bias is held at its edge value.
 
 Gyro: the bias is the raw reading at rest (less the g-sensitivity C_ag·a of the base \
 calibration; earth rate neglected). Accelerometer: the bias is the raw reading minus the gravity \
@@ -42,10 +43,13 @@ pub struct Args {
     /// The sensor: gyro or accel.
     #[arg(long, default_value = "gyro")]
     pub sensor: String,
-    /// Polynomial order: auto (chosen by BIC, up to 5) or a highest order 0-5 (BIC picks
-    /// within it; the report says if it took a lower one).
+    /// Polynomial order: auto (chosen by BIC up to --max-order) or an order 0-5, fitted as
+    /// asked (refused when the span or the number of distinct temperatures cannot carry it).
     #[arg(long, default_value = "auto")]
     pub order: String,
+    /// Highest order BIC may choose with --order auto (0-5).
+    #[arg(long, value_name = "N", default_value_t = 5)]
+    pub max_order: usize,
     /// Smallest temperature span accepted, °C.
     #[arg(long, value_name = "C", default_value_t = 5.0)]
     pub min_span: f64,
@@ -93,13 +97,19 @@ pub fn run(a: Args) -> Result<()> {
         "accel" => false,
         s => bail!("--sensor must be gyro or accel, not `{s}`"),
     };
-    let max_order = match a.order.as_str() {
-        "auto" => 5,
+    anyhow::ensure!(
+        a.max_order <= 5,
+        "--max-order must be 0-5, not {}",
+        a.max_order
+    );
+    let selection = match a.order.as_str() {
+        "auto" => OrderSelection::Bic,
         s => match s.parse::<usize>() {
-            Ok(n) if n <= 5 => n,
+            Ok(order) if order <= 5 => OrderSelection::Fixed { order },
             _ => bail!("--order must be auto or an order 0-5, not `{s}`"),
         },
     };
+    let max_order = a.max_order;
     let rec = Recording::read(
         &a.input,
         &a.input_opts,
@@ -173,7 +183,7 @@ pub fn run(a: Args) -> Result<()> {
     let cfg = ThermalFitConfig {
         max_order,
         min_span_c: a.min_span,
-        selection: OrderSelection::Bic,
+        selection,
         ..ThermalFitConfig::default()
     };
     let (bias, fits) = fit_thermal_vec3(&temps, &values, &cfg)
@@ -197,10 +207,10 @@ pub fn run(a: Args) -> Result<()> {
             "  {axis}: order {}{}, coefficients {:?} {unit}/°C^k, residual RMS {:.3e} {unit}, \
              change over the range {:+.3e} {unit}",
             f.order,
-            if a.order != "auto" && f.order < max_order {
-                format!(" (BIC chose it below the {max_order} allowed)")
-            } else {
-                String::new()
+            match selection {
+                OrderSelection::Fixed { .. } => " (forced by --order)".to_string(),
+                _ if f.order < max_order => format!(" (chosen by BIC, at most {max_order})"),
+                _ => " (chosen by BIC)".to_string(),
             },
             c,
             f.rms_residual,
