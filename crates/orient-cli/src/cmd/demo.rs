@@ -4,6 +4,7 @@
 use super::fuse::{EstimateWriter, Score};
 use crate::filters::{FILTERS, FilterChoice};
 use anyhow::{Context, Result};
+use orient_core::filter::OrientationFilter;
 use orient_core::frame::EarthFrame;
 use orient_io::log::{LogReader, ReadOptions};
 use std::path::PathBuf;
@@ -96,6 +97,46 @@ pub fn run(a: Args) -> Result<()> {
         }
         let [t, h, i] = score.rmse_deg().unwrap_or([f64::NAN; 3]);
         println!("{name:<16} {t:>9.2} {h:>10.2} {i:>13.2} {ns:>12.0}");
+    }
+    // The project's full pipeline on the same log: the magnetometer's delay behind the gyro
+    // estimated from the log itself (no reference used), then the EKF and its smoother.
+    let t_s: Vec<f64> = records.iter().map(|r| r.sample.t_s).collect();
+    let gyr: Vec<_> = records.iter().map(|r| r.sample.gyr).collect();
+    let mag: Vec<_> = records.iter().map(|r| r.sample.mag).collect();
+    match orient_calib::timing::estimate_mag_delay(&t_s, &gyr, &mag, &Default::default()) {
+        Ok(d) => {
+            let set = vec![format!("mag_delay_s={}", d.delay_s)];
+            let choice = FilterChoice {
+                name: "ekf".into(),
+                frame: EarthFrame::Enu,
+                use_mag: true,
+                ekf_overrides: set,
+            };
+            let samples: Vec<_> = records.iter().map(|r| r.sample).collect();
+            let mut ekf = orient_filters::ekf::Ekf::<f64>::new(choice.ekf_settings()?);
+            let forward: Vec<_> = samples.iter().map(|x| ekf.update(x)).collect();
+            let smoothed = orient_filters::smoother::smooth(choice.smoother_settings()?, &samples);
+            println!(
+                "\nwith the magnetometer delay estimated from this log ({:.1} ± {:.1} ms, \
+                 `orient calibrate timing`):",
+                d.delay_s * 1e3,
+                d.sigma_s * 1e3
+            );
+            for (name, ests) in [("ekf", &forward), ("ekf smoothed", &smoothed)] {
+                let mut score = Score::default();
+                for (e, r) in ests.iter().zip(&records) {
+                    score.add(e, r.ref_q.as_ref(), r.movement, EarthFrame::Enu);
+                }
+                let [t, h, i] = score.rmse_deg().unwrap_or([f64::NAN; 3]);
+                println!("{name:<16} {t:>9.2} {h:>10.2} {i:>13.2}");
+            }
+            println!(
+                "(on this excerpt the magnetometer's heading is off by ≈ 3° while the sensor \
+                 moves, and the smoother follows it;\n over the 14 BROAD trials the smoother is \
+                 the more accurate: see crates/orient-bench/results)"
+            );
+        }
+        Err(e) => println!("\n(magnetometer delay not estimated: {e})"),
     }
     let moving: Vec<f64> = records
         .iter()

@@ -92,7 +92,10 @@ pub struct EkfSettings {
     /// Density of the low-frequency error of the magnetometer heading, °/√Hz. Default 0.15.
     pub mag_heading_noise_deg_rt_hz: f64,
     /// Delay of the magnetometer behind the gyro, s: each magnetometer sample is brought to
-    /// the time of the gyro sample it arrives with before it is used. Default 0.
+    /// the time of the gyro sample it arrives with before it is used (`m − d·ω × m`, the
+    /// body-frame kinematics of an earth-fixed vector). A sensor property: measure it from
+    /// motion data with `orient calibrate timing` (orient-calib `timing`); the BROAD sensor's
+    /// is 10.3 ms. Default 0 (unknown sensor).
     pub mag_delay_s: f64,
     /// Magnetic declination (east of true north), °. The heading is referred to true north
     /// with it; 0 refers to magnetic north. Default 0.

@@ -9,6 +9,7 @@ pub mod mag;
 pub mod output;
 pub mod recording;
 pub mod thermal;
+pub mod timing;
 
 /// The calibration subcommands.
 #[derive(clap::Subcommand)]
@@ -35,6 +36,9 @@ pub enum Calibrate {
     /// The gyro's acceleration sensitivity C_ag from static poses.
     #[command(long_about = gsens::LONG_ABOUT)]
     Gsens(gsens::Args),
+    /// The magnetometer's delay behind the gyro, from motion data alone (no reference).
+    #[command(long_about = timing::LONG_ABOUT)]
+    Timing(timing::Args),
 }
 
 /// Runs a calibration subcommand.
@@ -46,5 +50,6 @@ pub fn run(c: Calibrate) -> anyhow::Result<()> {
         Calibrate::Ferraris(a) => ferraris::run(a),
         Calibrate::Thermal(a) => thermal::run(a),
         Calibrate::Gsens(a) => gsens::run(a),
+        Calibrate::Timing(a) => timing::run(a),
     }
 }
