@@ -107,9 +107,10 @@ pub(crate) fn errors<T: Real>(est: &UnitQuaternion<T>, truth: &UnitQuaternion<f6
     )
 }
 
-fn static_bias_hour<T: Real>() {
+/// Returns the worst heading and inclination drift (°) after the first minute.
+fn static_bias_hour<T: Real>(seed: u64) -> (f64, f64) {
     let dt = 0.01;
-    let mut sim = Sim::new(1, dt);
+    let mut sim = Sim::new(seed, dt);
     sim.q = UnitQuaternion::from_euler_angles(0.2, -0.1, 1.0);
     sim.bias = Vector3::new(1.0, -1.0, 1.0).normalize() * 1f64.to_radians();
     sim.gyr_noise = 0.01f64.to_radians();
@@ -142,22 +143,38 @@ fn static_bias_hour<T: Real>() {
         "inclination {}",
         worst.1.to_degrees()
     );
+    (worst.0.to_degrees(), worst.1.to_degrees())
+}
+
+fn static_hour_seeds<T: Real>(name: &str) {
+    let r: std::vec::Vec<(f64, f64)> = (1..=3).map(static_bias_hour::<T>).collect();
+    std::println!(
+        "1 h static, 1 °/s bias, {name}, seeds 1-3: worst heading drift {:.3}° / {:.3}° / \
+         {:.3}°, inclination {:.3}° / {:.3}° / {:.3}°",
+        r[0].0,
+        r[1].0,
+        r[2].0,
+        r[0].1,
+        r[1].1,
+        r[2].1
+    );
 }
 
 #[test]
 fn static_hour_with_bias_f64() {
-    static_bias_hour::<f64>();
+    static_hour_seeds::<f64>("f64");
 }
 
 #[test]
 fn static_hour_with_bias_f32() {
-    static_bias_hour::<f32>();
+    static_hour_seeds::<f32>("f32");
 }
 
-/// Slow rotation with a strong magnet brought next to the sensor for 10 s.
-fn magnet_event<T: Real>() {
+/// Slow rotation with a strong magnet brought next to the sensor for 10 s. Returns the
+/// inclination error before and during/after the magnet, °.
+fn magnet_event<T: Real>(seed: u64, magnet: Vector3<f64>) -> (f64, f64) {
     let dt = 0.01;
-    let mut sim = Sim::new(2, dt);
+    let mut sim = Sim::new(seed, dt);
     sim.gyr_noise = 0.01f64.to_radians();
     sim.acc_noise = 0.002;
     sim.mag_noise = 0.1;
@@ -169,7 +186,7 @@ fn magnet_event<T: Real>() {
         let t = k as f64 * dt;
         let w = Vector3::new(0.3 * (0.5 * t).sin(), 0.2 * (0.3 * t).cos(), 0.4);
         let dist = if (30.0..40.0).contains(&t) {
-            Vector3::new(80.0, -40.0, 120.0)
+            magnet
         } else {
             Vector3::zeros()
         };
@@ -191,16 +208,34 @@ fn magnet_event<T: Real>() {
         base_incl.to_degrees(),
         worst_incl.to_degrees()
     );
+    (base_incl.to_degrees(), worst_incl.to_degrees())
+}
+
+fn magnet_seeds<T: Real>(name: &str) {
+    let magnets = [
+        Vector3::new(80.0, -40.0, 120.0),
+        Vector3::new(-150.0, 60.0, 20.0),
+        Vector3::new(10.0, 200.0, -90.0),
+    ];
+    for (k, m) in magnets.iter().enumerate() {
+        let (before, during) = magnet_event::<T>(2 + k as u64, *m);
+        std::println!(
+            "magnet event {name}, seed {}: worst inclination {before:.3}° before, \
+             {during:.3}° during and after (rise {:.3}°)",
+            2 + k,
+            during - before
+        );
+    }
 }
 
 #[test]
 fn magnet_event_does_not_tilt_f64() {
-    magnet_event::<f64>();
+    magnet_seeds::<f64>("f64");
 }
 
 #[test]
 fn magnet_event_does_not_tilt_f32() {
-    magnet_event::<f32>();
+    magnet_seeds::<f32>("f32");
 }
 
 /// A heading update alone cannot change roll and pitch, even with a wildly wrong field.
@@ -385,6 +420,8 @@ fn nees_is_consistent() {
         gyro_bias_rw_dps_rt_s: 0.01,
         acc_noise_deg_rt_hz: 0.2,
         mag_heading_noise_deg_rt_hz: 0.5,
+        // The simulated gyro has no scale error: the model must match the simulation.
+        gyro_scale_noise_rt_s: 0.0,
         ..EkfSettings::default()
     };
     let mut sum = [0.0f64; 3];
@@ -420,6 +457,12 @@ fn nees_is_consistent() {
     let dof = 6.0 * runs as f64;
     let wh = |z: f64| dof * (1.0 - 2.0 / (9.0 * dof) + z * (2.0 / (9.0 * dof)).sqrt()).powi(3);
     let (lo, hi) = (wh(-1.96) / runs as f64, wh(1.96) / runs as f64);
+    std::println!(
+        "mean NEES over {runs} runs at 10/20/30 s: {:.2} / {:.2} / {:.2} (95 % bounds [{lo:.2}, {hi:.2}], 6 states)",
+        sum[0] / runs as f64,
+        sum[1] / runs as f64,
+        sum[2] / runs as f64
+    );
     for s in sum {
         let nees = s / runs as f64;
         assert!(
