@@ -219,3 +219,39 @@ fn broad_magnetometer_is_already_calibrated() {
         assert_eq!(err.kind(), MagCalErrorKind::InsufficientCoverage);
     }
 }
+
+/// BROAD trial 10 (slow translation, the sensor hardly turns) cannot determine an ellipsoid:
+/// the fit is refused instead of returning a centre on the readings themselves (before the
+/// check it "calibrated" a 4.1 % spread into a 38 % one). Trial 08 (fast rotation): the
+/// magnetometer-accelerometer alignment converges (it converges only linearly there, and
+/// used to stop at 50 iterations).
+#[test]
+fn broad_barely_turned_trial_is_refused_and_fast_alignment_converges() {
+    let Some(dir) = data_dir() else { return };
+    let p10 = dir
+        .join("broad")
+        .join("10_undisturbed_slow_translation_A.csv");
+    let p08 = dir
+        .join("broad")
+        .join("08_undisturbed_fast_rotation_with_breaks_A.csv");
+    if !(p10.is_file() && p08.is_file()) {
+        eprintln!("skipping: BROAD trials 08/10 not found");
+        return;
+    }
+    let (_, mag10, _) = read_broad(&p10);
+    let err = fit(&mag10, &MagFitOptions::default()).unwrap_err();
+    println!("trial 10: {err}");
+    assert_eq!(err.kind(), MagCalErrorKind::InsufficientCoverage);
+    let (acc08, mag08, _) = read_broad(&p08);
+    let cal = fit(&mag08, &MagFitOptions::default()).unwrap();
+    let model = cal.model(IntrinsicModel::identity()).unwrap();
+    let al = align_to_accel(&acc08, &mag08, &model, &AlignOptions::default()).unwrap();
+    println!(
+        "trial 08: alignment {:.3}°, dip {:.2}°, residual {:.3e} -> {:.3e}",
+        al.rotation.angle().to_degrees(),
+        al.dip_rad.to_degrees(),
+        al.residual_before,
+        al.residual_after
+    );
+    assert!(al.residual_after <= al.residual_before);
+}

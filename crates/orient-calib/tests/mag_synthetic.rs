@@ -159,6 +159,30 @@ fn planar_rotation_is_refused() {
     assert_eq!(err.kind(), MagCalErrorKind::Degenerate);
 }
 
+/// A sensor hardly turned (tilts of at most 10° about a random axis, like a slowly carried
+/// device): the readings cover a small cap of the sphere, a tiny ellipsoid through the cap fits
+/// as well as the true one, and the fit must be refused rather than returned.
+#[test]
+fn a_small_cap_of_the_sphere_is_refused() {
+    let g = Gen::default();
+    let s = generate(13, &g);
+    let mut r = rng(14);
+    let raw: Vec<Vector3<f64>> = (0..3000)
+        .map(|_| {
+            let axis = Vector3::from_fn(|_, _| mag_common::normal(&mut r));
+            let q = UnitQuaternion::from_scaled_axis(
+                axis.normalize() * 10f64.to_radians() * r.random::<f64>(),
+            );
+            let b = q.inverse_transform_vector(&s.field_ned);
+            s.truth.distort(&b, None) + Vector3::from_fn(|_, _| mag_common::normal(&mut r) * 0.25)
+        })
+        .collect();
+    let err = fit(&raw, &MagFitOptions::default()).unwrap_err();
+    println!("{err}");
+    assert_eq!(err.kind(), MagCalErrorKind::InsufficientCoverage, "{err:?}");
+    assert!(err.to_string().contains("all orientations"), "{err}");
+}
+
 #[test]
 fn disturbed_samples_do_not_drag_the_fit() {
     let g = Gen::default();

@@ -35,7 +35,8 @@ pub struct AlignOptions {
     /// Samples whose calibrated field magnitude differs from the median by more than this
     /// fraction are treated as disturbed and skipped. Default 0.1.
     pub mag_norm_tolerance: f64,
-    /// Gauss–Newton iteration limit. Default 50.
+    /// Gauss–Newton iteration limit. Default 200 (data with large residuals, such as a sensor
+    /// moving fast, converge only linearly).
     pub max_iterations: usize,
     /// Fewest usable samples. Default 20.
     pub min_samples: usize,
@@ -49,7 +50,7 @@ impl Default for AlignOptions {
         Self {
             accel_norm_tolerance: 0.05,
             mag_norm_tolerance: 0.1,
-            max_iterations: 50,
+            max_iterations: 200,
             min_samples: 20,
             min_observability: 1e-3,
         }
@@ -193,7 +194,10 @@ pub fn align_to_accel(
         let dv = Vector3::new(delta.x, delta.y, delta.z);
         rot = Rotation3::new(dv) * rot;
         c += delta.w;
-        if dv.norm() < 1e-12 && delta.w.abs() < 1e-12 {
+        // Converged when the step is far below any meaningful angle (1e-10 rad): with tens of
+        // thousands of noisy samples, rounding in the normal equations keeps the Gauss–Newton
+        // step at ~1e-12 rather than zero, so a stricter test never ends.
+        if dv.norm() < 1e-10 && delta.w.abs() < 1e-10 {
             converged = true;
             break;
         }

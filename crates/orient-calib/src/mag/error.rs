@@ -69,6 +69,21 @@ pub enum MagCalError {
         /// What to collect instead.
         advice: String,
     },
+    /// The fitted ellipsoid describes the readings worse than no calibration at all: the
+    /// readings cover a small cap of the sphere, through which a small ellipsoid fits about
+    /// as well as the true one.
+    #[error(
+        "the fit does not describe the readings: their spread in magnitude is {calibrated:.1} % \
+         after calibration but {raw:.1} % before: the sensor was turned too little for the \
+         field's centre to be found. Record again while turning the sensor through all \
+         orientations (every axis up and down, and around)"
+    )]
+    WorseThanRaw {
+        /// `std/mean` of the calibrated magnitudes, %.
+        calibrated: f64,
+        /// `std/mean` of the raw magnitudes, %.
+        raw: f64,
+    },
     /// The best quadric through the data is not an ellipsoid.
     #[error(
         "no ellipsoid fits the readings ({reason}): the data are not magnetometer readings of \
@@ -136,7 +151,8 @@ impl MagCalError {
         match self {
             MagCalError::TooFewSamples { .. }
             | MagCalError::PlanarRotation { .. }
-            | MagCalError::PoorlyDetermined { .. } => MagCalErrorKind::InsufficientCoverage,
+            | MagCalError::PoorlyDetermined { .. }
+            | MagCalError::WorseThanRaw { .. } => MagCalErrorKind::InsufficientCoverage,
             MagCalError::NotFinite { .. }
             | MagCalError::NotEllipsoid { .. }
             | MagCalError::Singular { .. }

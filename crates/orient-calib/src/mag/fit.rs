@@ -452,7 +452,19 @@ pub fn fit(samples: &[Vector3<f64>], opts: &MagFitOptions) -> Result<MagFit, Mag
     }
     if refine_now {
         for _ in 0..4 {
-            let r = refine(shape, &map, samples, &norm, &mask, opts.max_iterations)?;
+            // The refinement is optional: when it cannot converge (motion data whose
+            // residuals are dominated by something else than the ellipsoid), the algebraic
+            // fit stands, with a note.
+            let r = match refine(shape, &map, samples, &norm, &mask, opts.max_iterations) {
+                Ok(r) => r,
+                Err(e) => {
+                    notes.push(format!(
+                        "geometric refinement stopped ({e}); the algebraic (Li & Griffiths) fit \
+                         is kept"
+                    ));
+                    break;
+                }
+            };
             iterations += r.iterations;
             condition = r.condition;
             map = r.map;
@@ -540,8 +552,12 @@ pub fn fit(samples: &[Vector3<f64>], opts: &MagFitOptions) -> Result<MagFit, Mag
         chosen = best.1;
         map = best.2;
         if chosen != Shape::Full {
-            if refine_now {
-                let r = refine(chosen, &map, samples, &norm, &mask, opts.max_iterations)?;
+            let refined_chosen = if refine_now {
+                refine(chosen, &map, samples, &norm, &mask, opts.max_iterations).ok()
+            } else {
+                None
+            };
+            if let Some(r) = refined_chosen {
                 map = r.map;
                 iterations += r.iterations;
                 condition = r.condition;
@@ -577,6 +593,16 @@ pub fn fit(samples: &[Vector3<f64>], opts: &MagFitOptions) -> Result<MagFit, Mag
     let residual_all = ResidualStats::from_fields(&corrected, field_strength);
     let mean_raw = samples.iter().map(|b| b.norm()).sum::<f64>() / n as f64;
     let uncalibrated = ResidualStats::from_fields(samples, mean_raw);
+    // A fit that leaves the magnitudes more scattered than the raw readings describes
+    // nothing (a small cap of the sphere, through which a small ellipsoid fits as well).
+    // The ratio of the field strength to the readings is no test: real hard iron can be
+    // several times the field (the QMC5883L recordings: 6 F).
+    if residual.std_over_mean > uncalibrated.std_over_mean {
+        return Err(MagCalError::WorseThanRaw {
+            calibrated: 100.0 * residual.std_over_mean,
+            raw: 100.0 * uncalibrated.std_over_mean,
+        });
+    }
     let kept_dirs: Vec<Vector3<f64>> = corrected
         .iter()
         .zip(&mask)
