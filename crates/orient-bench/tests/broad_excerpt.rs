@@ -46,3 +46,48 @@ fn ekf_and_smoother_on_one_broad_trial() {
         "{e6:?}"
     );
 }
+
+/// Real logs that start in motion: BROAD trials cut so that the filter starts mid-movement.
+/// Before the start-up fix (honest initial tilt covariance in motion, kept as a floor while
+/// the accelerometer low-pass fills, no bias learning from it), trial 06 cut at 60 s gave 16.7°
+/// total and trial 30 cut at 40 s gave 117°; from t = 0 (at rest) they give 4.1° and 2.3°.
+#[test]
+fn broad_mid_motion_start() {
+    let dir = PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../../../shared/data/broad");
+    let cases = [
+        ("06_undisturbed_fast_rotation_A.csv", 60.0, 120.0, 6.0),
+        (
+            "30_disturbed_stationary_magnet_C.csv",
+            40.0,
+            f64::INFINITY,
+            10.0,
+        ),
+        (
+            "01_undisturbed_slow_rotation_A.csv",
+            40.0,
+            f64::INFINITY,
+            4.0,
+        ),
+    ];
+    for (name, t0, t1, limit) in cases {
+        let path = dir.join(name);
+        if !path.exists() {
+            eprintln!("skipping: BROAD trial {} not found", path.display());
+            continue;
+        }
+        let full = Trial::load(&path).expect("trial loads");
+        let keep: Vec<usize> = (0..full.samples.len())
+            .filter(|&i| (t0..t1).contains(&full.samples[i].t_s))
+            .collect();
+        let trial = Trial {
+            name: full.name.clone(),
+            samples: keep.iter().map(|&i| full.samples[i]).collect(),
+            q_ref: keep.iter().map(|&i| full.q_ref[i]).collect(),
+            movement: keep.iter().map(|&i| full.movement[i]).collect(),
+        };
+        let mut ekf = Ekf::<f64>::new(EkfSettings::with_frame(EarthFrame::Enu));
+        let e = evaluate(&trial, &run_filter(&mut ekf, &trial)).unwrap();
+        println!("{name} from {t0} s: {e:?}");
+        assert!(e.total_deg < limit, "{name} from {t0} s: {e:?}");
+    }
+}

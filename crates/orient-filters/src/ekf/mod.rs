@@ -184,6 +184,10 @@ pub(crate) fn exp_small<T: Real>(v: &Vector3<T>) -> UnitQuaternion<T> {
     }
 }
 
+/// Length of the start-up phase after a start in motion, in accelerometer low-pass time
+/// constants: the tilt covariance floor fades over it and the bias is not learnt from the tilt.
+const START_WINDOWS: f64 = 1.0;
+
 /// Wraps an angle into `(-π, π]`.
 fn wrap_pi<T: Real>(a: T) -> T {
     let pi = T::pi();
@@ -280,6 +284,8 @@ pub struct Ekf<T: Real> {
     aid_acc: Option<(f64, Vector3<T>)>,
     /// Body rate of the last step (bias removed), rad/s.
     last_omega: Vector3<T>,
+    /// Extra tilt variance of a start in motion (zero at rest), see [`Ekf::start_tilt_var`].
+    start_motion_var: T,
     last: Estimate<T>,
 }
 
@@ -314,6 +320,7 @@ impl<T: Real> Ekf<T> {
             aid_fix: None,
             aid_acc: None,
             last_omega: Vector3::zeros(),
+            start_motion_var: T::zero(),
             last: Estimate {
                 q: UnitQuaternion::identity(),
                 frame: settings.frame,
@@ -618,7 +625,30 @@ impl<T: Real> Ekf<T> {
             let z = self.f_lpf / f_norm;
             let w = omega.norm() / self.p.bias_motion_rate;
             let beta = T::one() / (T::one() + w * w);
+            // A start in motion: until the low-pass has averaged a few windows, its direction
+            // is still mostly the acceleration of the first samples. The tilt covariance is kept
+            // at least at the start's motion bound (fading over one time constant), so the
+            // updates keep correcting the tilt, and the bias is not learnt from them (the
+            // same samples would otherwise be read as a bias of tens of °/s).
+            let start_len = self.p.acc_tau * T::c(START_WINDOWS);
+            let start_floor = if self.start_motion_var > T::zero() && self.lpf_age_s < start_len {
+                let fade = T::one() - self.lpf_age_s / start_len;
+                self.start_motion_var * fade * fade
+            } else {
+                self.start_motion_var = T::zero();
+                T::zero()
+            };
+            let beta = if start_floor > T::zero() {
+                T::zero()
+            } else {
+                beta
+            };
             self.update_tilt(&Vector2::new(z.x, z.y), r, beta);
+            for i in 0..2 {
+                if self.cov[(i, i)] < start_floor {
+                    self.cov[(i, i)] = start_floor;
+                }
+            }
         }
 
         // ---- magnetometer: heading only -----------------------------------------------------
@@ -705,8 +735,9 @@ impl<T: Real> Ekf<T> {
         self.q = q;
         self.bias = Vector3::zeros();
         self.cov = Mat6::zeros();
-        self.cov[(0, 0)] = self.p.init_tilt_var;
-        self.cov[(1, 1)] = self.p.init_tilt_var;
+        self.start_motion_var = self.start_tilt_var(s) - self.p.init_tilt_var;
+        self.cov[(0, 0)] = self.p.init_tilt_var + self.start_motion_var;
+        self.cov[(1, 1)] = self.cov[(0, 0)];
         self.cov[(2, 2)] = if heading {
             self.p.init_heading_var
         } else {
@@ -733,6 +764,21 @@ impl<T: Real> Ekf<T> {
         true
     }
 
+    /// Variance of the initial tilt from one accelerometer sample: the settled 1-σ
+    /// ([`EkfSettings::init_tilt_sigma_deg`]) at rest, more when the sensor moves. A sample
+    /// taken in motion is gravity plus an unknown acceleration: its deviation from `g` bounds
+    /// the tilt error (`asin(|‖a‖ − g| / g)`), and a turning sensor may accelerate
+    /// perpendicular to gravity without changing the norm (≈ 0.1 s × the rate, capped at 45°).
+    /// An honest covariance lets the first updates correct the tilt instead of mistaking the
+    /// wrong start for a gyro bias; it is kept as a floor while the low-pass fills (see the
+    /// accelerometer update in `step`).
+    fn start_tilt_var(&self, s: &ImuSample<T>) -> T {
+        let dev = ((s.acc.norm() - self.p.g).abs() / self.p.g).min(T::one());
+        let motion =
+            (dev.asin() + s.gyr.norm() * T::c(0.1)).min(T::c(core::f64::consts::FRAC_PI_4));
+        self.p.init_tilt_var + motion * motion
+    }
+
     fn reinitialise_attitude(&mut self, s: &ImuSample<T>, mag: Option<&Vector3<T>>) -> bool {
         let Some((q, heading)) = self.tilt_and_heading(&s.acc, mag) else {
             return false;
@@ -745,8 +791,9 @@ impl<T: Real> Ekf<T> {
                 self.cov[(j, i)] = T::zero();
             }
         }
-        self.cov[(0, 0)] = self.p.init_tilt_var;
-        self.cov[(1, 1)] = self.p.init_tilt_var;
+        self.start_motion_var = self.start_tilt_var(s) - self.p.init_tilt_var;
+        self.cov[(0, 0)] = self.p.init_tilt_var + self.start_motion_var;
+        self.cov[(1, 1)] = self.cov[(0, 0)];
         self.cov[(2, 2)] = if heading {
             self.p.init_heading_var
         } else {
@@ -884,7 +931,9 @@ impl<T: Real> Ekf<T> {
         let mut sm = h * pht;
         sm[(0, 0)] += var;
         sm[(1, 1)] += var;
-        let Some(si) = sm.try_inverse() else { return };
+        let Some(si) = sm.try_inverse() else {
+            return;
+        };
         let r = r - h * self.pending;
         let mut k = pht * si;
         if beta < T::one() {

@@ -728,3 +728,50 @@ fn magnetometer_delay_is_compensated() {
     assert!(late > 1.5, "{late}");
     assert!(fixed < 0.3, "{fixed}");
 }
+
+/// A log that starts in fast motion (up to 300 °/s about a wandering axis, linear
+/// acceleration): the first accelerometer sample is not gravity, so the initial tilt is wrong
+/// by degrees. The start-up must correct the attitude without teaching the bias tens of °/s
+/// (which once cost a BROAD trial cut mid-motion 17° and a simulated one 64°; see also the
+/// orient-bench test `broad_mid_motion_start`).
+const ACC: f64 = 0.5;
+
+#[test]
+fn starts_in_fast_motion() {
+    for seed in 0..4u64 {
+        let dt = 1.0 / 285.7;
+        let mut sim = Sim::new(40 + seed, dt);
+        let mut rng = Rng::new(60 + seed);
+        sim.q = UnitQuaternion::from_scaled_axis(rng.vec3(1.5));
+        sim.gyr_noise = 0.01f64.to_radians();
+        sim.acc_noise = 0.002;
+        sim.mag_noise = 0.1;
+        let mut f = Ekf::<f64>::new(EkfSettings::default());
+        let (mut worst_bias, mut sum2, mut n) = (0.0f64, 0.0, 0);
+        for k in 0..(20.0 / dt) as usize {
+            let t = k as f64 * dt;
+            let w = Vector3::new(
+                3.0 * (1.1 * t + seed as f64).sin(),
+                2.5 * (0.7 * t).cos(),
+                4.0 * (0.5 * t + 1.0).sin(),
+            );
+            let a = Vector3::new((2.0 * t).sin(), (1.3 * t).cos(), 0.5 * (3.0 * t).sin()) * ACC;
+            let e = f.update(&sim.step::<f64>(w, a, Vector3::zeros()));
+            worst_bias = worst_bias.max(f.gyro_bias().norm().to_degrees());
+            if t >= 10.0 {
+                let (h, i) = errors(&e.q, &sim.q);
+                sum2 += h * h + i * i;
+                n += 1;
+            }
+        }
+        let rms = (sum2 / n as f64).sqrt().to_degrees();
+        std::println!(
+            "seed {seed}: start at up to 300 °/s with {ACC} m/s²: attitude RMS over 10-20 s \
+             {rms:.2}°, largest bias estimate {worst_bias:.2} °/s"
+        );
+        // The bias transient is not removed (a start in motion leaves it unobservable for
+        // a while; it decays once the tilt has converged): bounded, and the attitude right.
+        assert!(worst_bias < 10.0, "seed {seed}: bias {worst_bias} °/s");
+        assert!(rms < 3.0, "seed {seed}: attitude RMS {rms}°");
+    }
+}
