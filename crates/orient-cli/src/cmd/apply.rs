@@ -38,12 +38,7 @@ pub fn run(a: Args) -> Result<()> {
         .to_model()
         .with_context(|| format!("calibration file {}", a.cal.display()))?;
     // The calibration says what raw units it expects; explicit --units win over it.
-    let mut ro = a.input_opts.read_options()?;
-    let raw = cal.raw_units();
-    let u = &mut ro.units;
-    u.gyr = u.gyr.or(raw.gyr);
-    u.acc = u.acc.or(raw.acc);
-    u.mag = u.mag.or(raw.mag);
+    let ro = super::common::read_options_with_cal(&a.input, &a.input_opts, &cal, &a.cal)?;
     let mut reader = orient_io::log::LogReader::open(&a.input, &ro)?;
     let opts = WriteOptions::like(reader.columns());
     let mut writer = LogWriter::create(&a.output, &opts)?;

@@ -63,3 +63,84 @@ pub fn report_gaps(reader: &orient_io::log::LogReader) {
         eprintln!("  … and {} more", n - 5);
     }
 }
+
+/// Reader options for a raw log read with a calibration file: the calibration's raw units
+/// fill in what `--units` leaves open, but a unit the log's header states explicitly (a
+/// suffix such as `_rad_s` or `_counts`) that disagrees with the calibration is an error: a
+/// log in m/s² corrected by a calibration made for counts is garbage.
+pub fn read_options_with_cal(
+    input: &std::path::Path,
+    opts: &InputOpts,
+    cal: &orient_io::calfile::CalFile,
+    cal_path: &std::path::Path,
+) -> Result<ReadOptions> {
+    use orient_io::log::units::ColumnUnit;
+    let mut ro = opts.read_options()?;
+    let raw = cal.raw_units();
+    // The header's own units (user overrides applied, calibration not yet).
+    let probe = orient_io::log::LogReader::open(input, &ro.clone().sensors_optional())?;
+    let cols = probe.columns().clone();
+    let header_units = probe.units();
+    drop(probe);
+    /// The group's first column ends in a unit suffix (or the unit is not the default).
+    fn explicit<U: ColumnUnit + Default + PartialEq + std::fmt::Display>(
+        names: &Option<[String; 3]>,
+        unit: U,
+    ) -> bool {
+        names.as_ref().is_some_and(|n| {
+            let lower = n[0].to_lowercase();
+            unit != U::default() || lower.ends_with(&format!("_{unit}"))
+        })
+    }
+    let conflict = |group: &str, name: &Option<[String; 3]>, header: String, cal_unit: String| {
+        anyhow::anyhow!(
+            "{}: column {} says {group} is in {header}, but the calibration {} expects raw \
+             {group} in {cal_unit}: use the calibration made for this unit, or pass \
+             --units {group}={cal_unit} if the header is wrong",
+            input.display(),
+            name.as_ref().map_or("?", |n| n[0].as_str()),
+            cal_path.display()
+        )
+    };
+    let u = &mut ro.units;
+    if u.gyr.is_none()
+        && let Some(c) = raw.gyr
+    {
+        if explicit(&cols.gyr, header_units.gyr) && header_units.gyr != c {
+            return Err(conflict(
+                "gyr",
+                &cols.gyr,
+                header_units.gyr.to_string(),
+                c.to_string(),
+            ));
+        }
+        u.gyr = Some(c);
+    }
+    if u.acc.is_none()
+        && let Some(c) = raw.acc
+    {
+        if explicit(&cols.acc, header_units.acc) && header_units.acc != c {
+            return Err(conflict(
+                "acc",
+                &cols.acc,
+                header_units.acc.to_string(),
+                c.to_string(),
+            ));
+        }
+        u.acc = Some(c);
+    }
+    if u.mag.is_none()
+        && let Some(c) = raw.mag
+    {
+        if explicit(&cols.mag, header_units.mag) && header_units.mag != c {
+            return Err(conflict(
+                "mag",
+                &cols.mag,
+                header_units.mag.to_string(),
+                c.to_string(),
+            ));
+        }
+        u.mag = Some(c);
+    }
+    Ok(ro)
+}

@@ -309,10 +309,7 @@ pub fn open_input(
     let model = match cal {
         Some(p) => {
             let cal = CalFile::load(p)?;
-            let raw = cal.raw_units();
-            ro.units.gyr = ro.units.gyr.or(raw.gyr);
-            ro.units.acc = ro.units.acc.or(raw.acc);
-            ro.units.mag = ro.units.mag.or(raw.mag);
+            ro = super::common::read_options_with_cal(input, opts, &cal, p)?;
             Some(
                 cal.to_model()
                     .with_context(|| format!("calibration file {}", p.display()))?,
@@ -321,6 +318,79 @@ pub fn open_input(
         None => None,
     };
     Ok((LogReader::open(input, &ro)?, model))
+}
+
+/// Refuses a log whose sensor columns are raw counts when no calibration converts them.
+pub fn refuse_raw_units(reader: &LogReader, input: &Path) -> Result<()> {
+    use orient_io::log::units::ColumnUnit;
+    let u = reader.units();
+    let cols = reader.columns();
+    let raw: Vec<&str> = [
+        (cols.gyr.is_some() && u.gyr.is_raw(), "gyro"),
+        (cols.acc.is_some() && u.acc.is_raw(), "accelerometer"),
+        (cols.mag.is_some() && u.mag.is_raw(), "magnetometer"),
+    ]
+    .into_iter()
+    .filter_map(|(r, n)| r.then_some(n))
+    .collect();
+    if !raw.is_empty() {
+        bail!(
+            "{}: the {} columns are raw counts: pass --cal FILE with their calibration (made by \
+             `orient calibrate imu` / `orient calibrate mag`), or --units if they are physical",
+            input.display(),
+            raw.join(" and ")
+        );
+    }
+    Ok(())
+}
+
+/// Plausibility of the units: the median accelerometer norm over the first rows should be
+/// near gravity and the field between 10 and 100 µT; otherwise a warning names the likely
+/// cause (the filter's results would be meaningless).
+#[derive(Default)]
+struct UnitCheck {
+    acc: Vec<f64>,
+    mag: Vec<f64>,
+}
+
+impl UnitCheck {
+    const ROWS: usize = 2000;
+
+    fn add(&mut self, s: &ImuSample<f64>) {
+        if self.acc.len() < Self::ROWS {
+            self.acc.push(s.acc.norm());
+            if let Some(m) = s.mag {
+                self.mag.push(m.norm());
+            }
+        }
+    }
+
+    fn warn(mut self, input: &Path) {
+        let median = |v: &mut Vec<f64>| {
+            v.retain(|x| x.is_finite());
+            v.sort_by(f64::total_cmp);
+            v.get(v.len() / 2).copied()
+        };
+        if let Some(a) = median(&mut self.acc)
+            && !(4.0..20.0).contains(&a)
+        {
+            eprintln!(
+                "warning: {}: the accelerometer's median magnitude is {a:.3} m/s², not about \
+                 9.8: check its unit (--units acc=g|mg|m_s2, or --cal)",
+                input.display()
+            );
+        }
+        if let Some(m) = median(&mut self.mag)
+            && !(10.0..100.0).contains(&m)
+        {
+            eprintln!(
+                "warning: {}: the magnetometer's median magnitude is {m:.3} µT, outside the \
+                 earth's 25-65 µT: check its unit (--units mag=gauss|mgauss|nt|ut, or --cal), \
+                 or run with --no-mag",
+                input.display()
+            );
+        }
+    }
 }
 
 /// The earth frame of the log's velocity columns, if it has a complete set (see
@@ -380,6 +450,9 @@ pub fn run(a: Args) -> Result<()> {
     }
     let mut filter = choice.build()?;
     let (mut reader, model) = open_input(&a.input, &a.input_opts, a.cal.as_deref())?;
+    if model.is_none() {
+        refuse_raw_units(&reader, &a.input)?;
+    }
     let aid_frame = velocity_frame(&reader).filter(|_| !a.no_aid);
     if aid_frame.is_some() && a.filter != "ekf" {
         eprintln!(
@@ -399,6 +472,7 @@ pub fn run(a: Args) -> Result<()> {
         _ => None,
     };
     let mut fixes = 0usize;
+    let mut units = UnitCheck::default();
     let mut out = EstimateWriter::create(&a.output, frame)?;
     let mut prog = progress::RowProgress::new(
         progress::for_file(&a.input, "fuse"),
@@ -420,7 +494,9 @@ pub fn run(a: Args) -> Result<()> {
                 smoother.aid_velocity(rec.sample.t_s, v);
                 fixes += 1;
             }
-            smoother.push(&correct(rec.sample));
+            let sample = correct(rec.sample);
+            units.add(&sample);
+            smoother.push(&sample);
             meta.push((rec.sample.t_s, rec.ref_q, rec.movement));
             prog.tick();
         }
@@ -432,6 +508,7 @@ pub fn run(a: Args) -> Result<()> {
     } else {
         for rec in reader.by_ref() {
             let rec = rec?;
+            units.add(&correct(rec.sample));
             let e = match aided_ekf.as_mut() {
                 Some(ekf) => {
                     if let Some(from) = aid_frame
@@ -453,6 +530,7 @@ pub fn run(a: Args) -> Result<()> {
     prog.finish();
     out.finish()?;
     report_gaps(&reader);
+    units.warn(&a.input);
     if let Some(f) = aid_frame {
         println!(
             "external aid: {fixes} velocity fixes ({} columns {})",

@@ -261,6 +261,8 @@ pub fn run(a: Args) -> Result<()> {
         Some(p) => {
             let f = orient_io::calfile::CalFile::load(p)
                 .with_context(|| format!("calibration {}", p.display()))?;
+            // A header unit that contradicts the calibration's raw unit is refused.
+            crate::cmd::common::read_options_with_cal(&a.input, &a.input_opts, &f, p)?;
             if opts.units.is_none() {
                 // Read the log in the calibration's raw units unless told otherwise.
                 let u = f.raw_units();
