@@ -82,65 +82,63 @@ pub fn read_options_with_cal(
     let cols = probe.columns().clone();
     let header_units = probe.units();
     drop(probe);
-    /// The group's first column ends in a unit suffix (or the unit is not the default).
-    fn explicit<U: ColumnUnit + Default + PartialEq + std::fmt::Display>(
+    /// Fills `over` with the calibration's unit, refusing one that contradicts a unit the
+    /// header states (its first column ends in a unit suffix, or the unit is not the default).
+    fn merge<U: ColumnUnit + Default + PartialEq + Copy + std::fmt::Display>(
+        over: &mut Option<U>,
+        cal_unit: Option<U>,
         names: &Option<[String; 3]>,
-        unit: U,
-    ) -> bool {
-        names.as_ref().is_some_and(|n| {
-            let lower = n[0].to_lowercase();
-            unit != U::default() || lower.ends_with(&format!("_{unit}"))
-        })
+        header: U,
+        group: &str,
+        input: &std::path::Path,
+        cal_path: &std::path::Path,
+    ) -> Result<()> {
+        let (None, Some(c)) = (*over, cal_unit) else {
+            return Ok(());
+        };
+        let explicit = names.as_ref().is_some_and(|n| {
+            header != U::default() || n[0].to_lowercase().ends_with(&format!("_{header}"))
+        });
+        if explicit && header != c {
+            anyhow::bail!(
+                "{}: column {} says {group} is in {header}, but the calibration {} expects raw \
+                 {group} in {c}: use the calibration made for this unit, or pass \
+                 --units {group}={c} if the header is wrong",
+                input.display(),
+                names.as_ref().map_or("?", |n| n[0].as_str()),
+                cal_path.display()
+            );
+        }
+        *over = Some(c);
+        Ok(())
     }
-    let conflict = |group: &str, name: &Option<[String; 3]>, header: String, cal_unit: String| {
-        anyhow::anyhow!(
-            "{}: column {} says {group} is in {header}, but the calibration {} expects raw \
-             {group} in {cal_unit}: use the calibration made for this unit, or pass \
-             --units {group}={cal_unit} if the header is wrong",
-            input.display(),
-            name.as_ref().map_or("?", |n| n[0].as_str()),
-            cal_path.display()
-        )
-    };
     let u = &mut ro.units;
-    if u.gyr.is_none()
-        && let Some(c) = raw.gyr
-    {
-        if explicit(&cols.gyr, header_units.gyr) && header_units.gyr != c {
-            return Err(conflict(
-                "gyr",
-                &cols.gyr,
-                header_units.gyr.to_string(),
-                c.to_string(),
-            ));
-        }
-        u.gyr = Some(c);
-    }
-    if u.acc.is_none()
-        && let Some(c) = raw.acc
-    {
-        if explicit(&cols.acc, header_units.acc) && header_units.acc != c {
-            return Err(conflict(
-                "acc",
-                &cols.acc,
-                header_units.acc.to_string(),
-                c.to_string(),
-            ));
-        }
-        u.acc = Some(c);
-    }
-    if u.mag.is_none()
-        && let Some(c) = raw.mag
-    {
-        if explicit(&cols.mag, header_units.mag) && header_units.mag != c {
-            return Err(conflict(
-                "mag",
-                &cols.mag,
-                header_units.mag.to_string(),
-                c.to_string(),
-            ));
-        }
-        u.mag = Some(c);
-    }
+    merge(
+        &mut u.gyr,
+        raw.gyr,
+        &cols.gyr,
+        header_units.gyr,
+        "gyr",
+        input,
+        cal_path,
+    )?;
+    merge(
+        &mut u.acc,
+        raw.acc,
+        &cols.acc,
+        header_units.acc,
+        "acc",
+        input,
+        cal_path,
+    )?;
+    merge(
+        &mut u.mag,
+        raw.mag,
+        &cols.mag,
+        header_units.mag,
+        "mag",
+        input,
+        cal_path,
+    )?;
     Ok(ro)
 }
