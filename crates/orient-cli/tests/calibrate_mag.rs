@@ -5,7 +5,7 @@
 
 mod calibrate_support;
 
-use calibrate_support::{model, ok, shared_data};
+use calibrate_support::{model, ok, run, shared_data};
 use orient_core::Vector3;
 
 #[test]
@@ -58,4 +58,53 @@ fn mag_on_the_qmc5883l_log() {
         (h - Vector3::new(6160.0, 250.0, 3447.0)).amax() < 30.0,
         "{h:?}"
     );
+}
+
+/// `--align` uses only still samples: a multi-position session aligns (the simulated
+/// magnetometer is misaligned by about 1°, dip 60°), a log in continuous motion is refused
+/// (its accelerometer is not gravity: it once "found" a 23° rotation and a 74° dip).
+#[test]
+fn align_uses_still_samples_and_refuses_motion() {
+    let dir = tempfile::tempdir().unwrap();
+    let d = dir.path();
+    let sim = |scenario: &str, out: &str| {
+        let r = run(&["simulate", "--scenario", scenario, "-o", out], d);
+        assert!(r.ok, "{}", r.stderr);
+    };
+    sim("multipose", "poses.csv");
+    let r = run(
+        &["calibrate", "mag", "poses.csv", "--align", "-o", "a.toml"],
+        d,
+    );
+    assert!(r.ok, "{}{}", r.stdout, r.stderr);
+    let line = r
+        .stdout
+        .lines()
+        .find(|l| l.starts_with("alignment to the accelerometer: rotation "))
+        .expect("an alignment line");
+    let deg: f64 = line["alignment to the accelerometer: rotation ".len()..]
+        .split('°')
+        .next()
+        .unwrap()
+        .parse()
+        .unwrap();
+    let dip: f64 = line[line.find("dip ").unwrap() + 4..]
+        .split('°')
+        .next()
+        .unwrap()
+        .parse()
+        .unwrap();
+    assert!(deg < 3.0 && (dip - 60.0).abs() < 0.5, "{line}");
+    sim("random", "moving.csv");
+    let r = run(
+        &["calibrate", "mag", "moving.csv", "--align", "-o", "b.toml"],
+        d,
+    );
+    assert!(!r.ok);
+    assert!(
+        r.stderr.contains("--align needs the sensor held still"),
+        "{}",
+        r.stderr
+    );
+    assert!(!d.join("b.toml").exists());
 }

@@ -63,6 +63,31 @@ pub struct Args {
     pub um7: bool,
 }
 
+/// Rows where the sensor is still: the accelerometer within 2 % of g of its values 0.1 s
+/// before and after, and (with a gyro) the rate below 3 °/s.
+fn still_rows(
+    t: &[f64],
+    acc: &[orient_core::Vector3<f64>],
+    gyr: Option<&[orient_core::Vector3<f64>]>,
+) -> Vec<bool> {
+    let n = t.len();
+    let tol = 0.02 * orient_core::STANDARD_GRAVITY;
+    let (mut lo, mut hi) = (0usize, 0usize);
+    (0..n)
+        .map(|i| {
+            while lo < i && t[i] - t[lo] > 0.1 {
+                lo += 1;
+            }
+            while hi + 1 < n && t[hi + 1] - t[i] <= 0.1 {
+                hi += 1;
+            }
+            let steady = (acc[i] - acc[lo]).norm() < tol && (acc[i] - acc[hi]).norm() < tol;
+            let slow = gyr.is_none_or(|g| g[i].norm() < 3f64.to_radians());
+            steady && slow && i > 0 && i + 1 < n
+        })
+        .collect()
+}
+
 fn kind(s: &str) -> Result<FitKind> {
     Ok(match s {
         "auto" => FitKind::Auto,
@@ -89,11 +114,22 @@ pub fn run(a: Args) -> Result<()> {
     }
     let mut mags = Vec::new();
     let mut accs = Vec::new();
+    // For the alignment: the accelerometer of every row (to judge stillness) and, per
+    // magnetometer sample, its row.
+    let has_gyr = reader.columns().gyr.is_some();
+    let (mut all_acc, mut all_t, mut all_gyr, mut mag_rows) =
+        (Vec::new(), Vec::new(), Vec::new(), Vec::new());
     for rec in reader.by_ref() {
         let rec = rec?;
+        if a.align {
+            all_acc.push(rec.sample.acc);
+            all_t.push(rec.sample.t_s);
+            all_gyr.push(rec.sample.gyr);
+        }
         if let Some(m) = rec.sample.mag {
             mags.push(m);
             accs.push(rec.sample.acc);
+            mag_rows.push(all_acc.len().saturating_sub(1));
         }
     }
     let counts = raw_unit.is_raw();
@@ -124,7 +160,27 @@ pub fn run(a: Args) -> Result<()> {
     println!("{fit}");
     let mut model = fit.model(IntrinsicModel::identity())?;
     if a.align {
-        let al = mag::align_to_accel(&accs, &mags, &model, &AlignOptions::default())
+        // Only still samples measure gravity: the accelerometer steady over ±0.1 s (within
+        // 2 % of g) and, when the log has a gyro, turning at less than 3 °/s.
+        let still = still_rows(&all_t, &all_acc, has_gyr.then_some(&all_gyr[..]));
+        let (s_acc, s_mag): (Vec<_>, Vec<_>) = mag_rows
+            .iter()
+            .zip(accs.iter().zip(&mags))
+            .filter(|(row, _)| still[**row])
+            .map(|(_, (acc, m))| (*acc, *m))
+            .unzip();
+        if s_acc.len() < 200 {
+            bail!(
+                "{}: --align needs the sensor held still in several orientations (it measures \
+                 gravity against the field), but only {} magnetometer samples are still (of {}): \
+                 record 10 or more static poses of a few seconds each, tilted in different \
+                 directions, in the same log or a separate one",
+                a.input.display(),
+                s_acc.len(),
+                mags.len()
+            );
+        }
+        let al = mag::align_to_accel(&s_acc, &s_mag, &model, &AlignOptions::default())
             .context("magnetometer-to-accelerometer alignment")?;
         let r = al.rotation.scaled_axis();
         println!(
