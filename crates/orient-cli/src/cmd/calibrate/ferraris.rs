@@ -188,7 +188,10 @@ pub fn run(a: Args) -> Result<()> {
         &cfg,
     )
     .with_context(|| format!("Ferraris calibration of {}", rec.path.display()))?;
-    let (au, gu) = (rec.units.acc, rec.units.gyr);
+    let (au, gu) = (
+        super::recording::value_unit(rec.units.acc),
+        super::recording::value_unit(rec.units.gyr),
+    );
     println!(
         "Ferraris calibration: {} samples at {:.2} Hz, turns of {:+.1}°",
         rec.len(),
@@ -236,8 +239,8 @@ pub fn run(a: Args) -> Result<()> {
     };
     let mut file = a.out.base_file()?;
     let units = LogUnits {
-        acc: au,
-        gyr: gu,
+        acc: rec.units.acc,
+        gyr: rec.units.gyr,
         ..LogUnits::default()
     };
     let full = CalFile::from_model(&model, &units);

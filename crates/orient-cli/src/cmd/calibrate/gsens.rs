@@ -99,7 +99,7 @@ pub fn run(a: Args) -> Result<()> {
             rec.path.display()
         )
     })?;
-    let gu = rec.units.gyr;
+    let gu = super::recording::value_unit(rec.units.gyr);
     if det.intervals.len() < 12 {
         println!(
             "warning: only {} static poses: C_ag and the bias (12 terms) are barely \
@@ -114,7 +114,7 @@ pub fn run(a: Args) -> Result<()> {
         rec.rate_hz
     );
     println!("  C_ag {} {gu} per m/s²", fmt_matrix(&fit.g_sensitivity));
-    if gu.to_si() == 1.0 && !gu.is_raw() {
+    if !rec.units.gyr.is_raw() {
         let k = orient_core::STANDARD_GRAVITY * 180.0 / std::f64::consts::PI;
         println!("  C_ag {} °/s per g", fmt_matrix(&(fit.g_sensitivity * k)));
     }
@@ -152,7 +152,7 @@ pub fn run(a: Args) -> Result<()> {
     model.gyro.g_sensitivity = fit.g_sensitivity;
     let units = LogUnits {
         acc: rec.units.acc,
-        gyr: gu,
+        gyr: rec.units.gyr,
         ..LogUnits::default()
     };
     cal.gyroscope = CalFile::from_model(&model, &units).gyroscope;

@@ -155,7 +155,7 @@ pub fn run(a: Args) -> Result<()> {
         gravity_m_s2: a.gravity,
         ..AccelCalibConfig::default()
     };
-    let unit = rec.units.acc.to_string();
+    let unit = super::recording::value_unit(rec.units.acc);
     let mg = (1000.0 / orient_core::STANDARD_GRAVITY, "mg");
     let mut model = ImuModel::identity();
     let mut gyro_residuals = None;
@@ -215,7 +215,7 @@ pub fn run(a: Args) -> Result<()> {
         );
         print_accel(c, &unit);
         print_report(&c.report, "|a| - g", mg);
-        let gu = rec.units.gyr.to_string();
+        let gu = super::recording::value_unit(rec.units.gyr);
         let g = &res.gyro_tedaldi;
         println!(
             "gyroscope (Tedaldi): bias from the first {:.1} s at rest, scale and misalignment from {} rotations",

@@ -248,3 +248,15 @@ pub fn fmt_matrix(m: &orient_core::Matrix3<f64>) -> String {
 pub fn fmt_vec(v: &Vector3<f64>) -> String {
     format!("({:+.6}, {:+.6}, {:+.6})", v.x, v.y, v.z)
 }
+
+/// The unit the values of a calibration report are in: the raw unit for counts, else the SI
+/// unit the log reader converted to (a log in deg/s is reported in rad/s).
+pub fn value_unit<U: orient_io::log::units::ColumnUnit + Default + std::fmt::Display>(
+    u: U,
+) -> String {
+    if u.is_raw() {
+        u.to_string()
+    } else {
+        U::default().to_string()
+    }
+}
