@@ -401,7 +401,8 @@ fn decode_a_capture_of_the_emulator() {
         Duration::from_secs(30),
     );
     ok(&out);
-    // --strict refuses a capture with skipped bytes.
+    // --strict refuses a capture with skipped bytes, and leaves an existing output alone.
+    std::fs::write(dir.path().join("strict.csv"), "keep").unwrap();
     let out = orient(
         &[
             "device",
@@ -415,6 +416,10 @@ fn decode_a_capture_of_the_emulator() {
     );
     assert!(!out.status.success());
     assert!(String::from_utf8_lossy(&out.stderr).contains("--strict"));
+    assert_eq!(
+        std::fs::read_to_string(dir.path().join("strict.csv")).unwrap(),
+        "keep"
+    );
 }
 
 fn port_cmd(sub: &str, port: &str, extra: &[&str]) -> Output {

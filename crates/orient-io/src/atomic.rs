@@ -21,9 +21,36 @@ pub struct AtomicFile {
 impl AtomicFile {
     /// Creates the temporary file `.<name>.<pid>.<n>.tmp` beside `target`.
     ///
-    /// Errors name what failed; the caller adds the target path to its own error type.
+    /// A symbolic link is followed (the file it points to is replaced, the link kept). A target
+    /// that exists but is no regular file (a FIFO, `/dev/null`, a terminal) is written to
+    /// directly, as a stream, since it cannot be replaced; so is `-`, standard output. A
+    /// directory is refused. Errors name what failed; the caller adds the target path to its
+    /// own error type.
     pub fn create(target: impl AsRef<Path>) -> io::Result<Self> {
-        let target = target.as_ref().to_path_buf();
+        let mut target = target.as_ref().to_path_buf();
+        if target.as_os_str() == "-" {
+            target = PathBuf::from("/dev/stdout");
+        }
+        if let Ok(meta) = std::fs::symlink_metadata(&target)
+            && meta.file_type().is_symlink()
+            && let Ok(real) = std::fs::canonicalize(&target)
+        {
+            target = real;
+        }
+        if let Ok(meta) = std::fs::metadata(&target) {
+            if meta.is_dir() {
+                return Err(io::Error::other("the output path is a directory"));
+            }
+            if !meta.is_file() {
+                // A stream: write straight to it.
+                let file = OpenOptions::new().write(true).open(&target)?;
+                return Ok(Self {
+                    target,
+                    tmp: None,
+                    file: Some(file),
+                });
+            }
+        }
         let name = target
             .file_name()
             .ok_or_else(|| io::Error::other("the output path has no file name"))?
@@ -64,12 +91,12 @@ impl AtomicFile {
             .take()
             .ok_or_else(|| io::Error::other("already committed"))?;
         file.flush()?;
+        let Some(tmp) = self.tmp.take() else {
+            // A stream target (see `create`): nothing to rename.
+            return Ok(());
+        };
         file.sync_all()?;
         drop(file);
-        let tmp = self
-            .tmp
-            .take()
-            .ok_or_else(|| io::Error::other("already committed"))?;
         if let Err(e) = std::fs::rename(&tmp, &self.target) {
             let _ = std::fs::remove_file(&tmp);
             return Err(io::Error::new(
@@ -89,6 +116,7 @@ impl AtomicFile {
 
 impl Write for AtomicFile {
     fn write(&mut self, buf: &[u8]) -> io::Result<usize> {
+        // (`file` is `None` only after `commit`.)
         self.file
             .as_mut()
             .ok_or_else(|| io::Error::other("already committed"))?
@@ -128,5 +156,34 @@ mod tests {
         // No temporary files left behind.
         assert_eq!(std::fs::read_dir(dir.path()).unwrap().count(), 1);
         assert!(AtomicFile::create(dir.path().join("missing/x")).is_err());
+    }
+
+    #[cfg(unix)]
+    #[test]
+    fn links_streams_and_directories() {
+        let dir = tempfile::tempdir().unwrap();
+        // A symbolic link: the file it points to is replaced, the link stays a link.
+        let real = dir.path().join("real.txt");
+        std::fs::write(&real, "old").unwrap();
+        let link = dir.path().join("link.txt");
+        std::os::unix::fs::symlink(&real, &link).unwrap();
+        let mut f = AtomicFile::create(&link).unwrap();
+        f.write_all(b"new").unwrap();
+        f.commit().unwrap();
+        assert!(
+            std::fs::symlink_metadata(&link)
+                .unwrap()
+                .file_type()
+                .is_symlink()
+        );
+        assert_eq!(std::fs::read_to_string(&real).unwrap(), "new");
+        // /dev/null is written to, not replaced, and no temporary file goes into /dev.
+        let mut f = AtomicFile::create("/dev/null").unwrap();
+        f.write_all(b"discarded").unwrap();
+        f.commit().unwrap();
+        assert!(!std::fs::metadata("/dev/null").unwrap().is_file());
+        // A directory is refused.
+        let e = AtomicFile::create(dir.path()).unwrap_err();
+        assert!(e.to_string().contains("directory"), "{e}");
     }
 }

@@ -459,6 +459,16 @@ fn decode(a: DecodeArgs) -> Result<()> {
             }
         );
     }
+    // --strict refuses before anything is written: the previous output stays untouched.
+    if a.strict && dec.summary.bytes_skipped > 0 {
+        print_summary(&dec.summary);
+        bail!(
+            "--strict: {} bytes skipped ({} checksum failures); {} not written",
+            dec.summary.bytes_skipped,
+            dec.summary.checksum_failures,
+            a.output.display()
+        );
+    }
     let mut sink = RowSink::create(&a.output, &cfg, frame, None)?;
     for r in &dec.records {
         sink.push(r)?;
@@ -467,13 +477,6 @@ fn decode(a: DecodeArgs) -> Result<()> {
     print_summary(&dec.summary);
     if let Some(n) = tail {
         eprintln!("warning: the capture ends inside a packet (last {n} bytes not decoded)");
-    }
-    if a.strict && dec.summary.bytes_skipped > 0 {
-        bail!(
-            "--strict: {} bytes skipped ({} checksum failures)",
-            dec.summary.bytes_skipped,
-            dec.summary.checksum_failures
-        );
     }
     Ok(())
 }
