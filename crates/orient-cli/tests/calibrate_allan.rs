@@ -64,7 +64,7 @@ fn allan_identifies_the_simulated_noise() {
 }
 
 #[test]
-fn allan_refuses_a_short_log_and_warns_on_motion() {
+fn allan_refuses_a_short_log_and_a_moving_one() {
     let dir = tempfile::tempdir().unwrap();
     let d = dir.path();
     simulate(d, "tiny", &STILL.replace("hold_s = 1200.0", "hold_s = 0.2"));
@@ -75,8 +75,13 @@ fn allan_refuses_a_short_log_and_warns_on_motion() {
         "hold_s = 60.0\n[[trajectory.poses]]\nyaw_deg = 0.0\npitch_deg = 30.0\nroll_deg = 0.0\nhold_s = 60.0",
     );
     simulate(d, "moving", &moving);
-    let out = ok(&["calibrate", "allan", "moving.csv"], d);
-    assert!(out.contains("moved"), "{out}");
+    let e = fails(&["calibrate", "allan", "moving.csv"], d);
+    assert!(
+        e.contains("moved or tilted") && e.contains("--allow-motion"),
+        "{e}"
+    );
+    let out = ok(&["calibrate", "allan", "moving.csv", "--allow-motion"], d);
+    assert!(out.contains("warning: the sensor moved"), "{out}");
 }
 
 /// The MPU-6050 logs (../shared/data/mpu6050_multipose, MIT, Copyright (c) 2025 tomisuarez2):

@@ -19,9 +19,14 @@ attitude, so `orient fuse` can score itself against it. The truth file has the e
 specific force and field at the same instants, and a `disturbed` flag. The calibration file is the \
 model that distorted the data: `orient apply --cal` with it recovers the truth up to noise.
 
-Scenarios: static, multipose, ferraris, rotations, random, vehicle, magnet (typical MEMS errors, \
-magnetometer at 50 Hz); or a TOML configuration (see crates/orient-sim/sim.example.toml, or \
---print-config).";
+Scenarios (typical MEMS errors, magnetometer at 50 Hz): \
+static = three 20 s poses joined by 2 s turns (level, rolled 30°, pitched -45° and turned 90°; \
+for one still pose, for `calibrate allan`, write a configuration with a single pose); \
+multipose = 36 poses over the sphere, 3 s each; ferraris = six positions and three 360° turns; \
+rotations = ±90 °/s for 8 s about each axis; random = 60 s of random motion; \
+vehicle = accelerate to 20 m/s, a 30 s coordinated turn at 0.3 g, brake; \
+magnet = level at rest for 60 s with a magnet near the sensor from 20 s to 40 s. \
+Or a TOML configuration (see crates/orient-sim/sim.example.toml, or --print-config).";
 
 /// Arguments of `orient simulate`.
 #[derive(clap::Args)]
@@ -41,7 +46,7 @@ pub struct Args {
     /// IMU sample rate, Hz (overrides the configuration's).
     #[arg(long, value_name = "HZ")]
     pub rate: Option<f64>,
-    /// Earth frame of the true attitude and of the field: ned or enu.
+    /// Earth frame of the true attitude and of the field: ned, enu or nwu.
     #[arg(long)]
     pub frame: Option<String>,
     /// The raw log to write (CSV).

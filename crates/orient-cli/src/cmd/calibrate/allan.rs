@@ -52,6 +52,10 @@ pub struct Args {
     /// (the bias instability and noise are then those of the calibrated output).
     #[arg(long, value_name = "FILE")]
     pub cal: Option<PathBuf>,
+    /// Analyse the log even though the sensor moved or tilted in it (the result then
+    /// includes the motion).
+    #[arg(long)]
+    pub allow_motion: bool,
 }
 
 /// One axis' curve and noise terms.
@@ -115,10 +119,11 @@ const GYRO: Report = Report {
     physical: |r, tau, ub| {
         let g = r.noise.gyro();
         format!(
-            "white noise {} °/s/√Hz = ARW {} °/√h; bias instability {:.3} °/h at τ {tau:.0} s{ub}; rate random walk {} °/h/√h",
+            "white noise {} °/s/√Hz = ARW {} °/√h; bias instability {:.3} °/h at τ {}{ub}; rate random walk {} °/h/√h",
             opt(g.arw_rad_s_sqrt_hz.map(f64::to_degrees), 5),
             opt(g.arw_deg_sqrt_h, 4),
             g.bias_instability_deg_h,
+            fmt_tau(tau),
             opt(g.rrw_deg_h_sqrt_h, 2)
         )
     },
@@ -131,14 +136,24 @@ const ACCEL: Report = Report {
     physical: |r, tau, ub| {
         let a = r.noise.accel();
         format!(
-            "white noise {} µg/√Hz = VRW {} m/s/√h; bias instability {:.1} µg at τ {tau:.0} s{ub}; acceleration random walk {} m/s³/√Hz",
+            "white noise {} µg/√Hz = VRW {} m/s/√h; bias instability {:.1} µg at τ {}{ub}; acceleration random walk {} m/s³/√Hz",
             opt(a.vrw_ug_sqrt_hz, 1),
             opt(a.vrw_m_s_sqrt_h, 5),
             a.bias_instability_ug,
+            fmt_tau(tau),
             opt(a.arw_m_s3_sqrt_hz, 7)
         )
     },
 };
+
+/// A τ for a report line: milliseconds below a second, else seconds.
+fn fmt_tau(tau: f64) -> String {
+    if tau < 1.0 {
+        format!("{:.0} ms", tau * 1e3)
+    } else {
+        format!("{tau:.0} s")
+    }
+}
 
 fn print_noise(rep: &Report, res: &[AxisResult], physical: bool, unit: &str, rate: f64) {
     println!(
@@ -151,6 +166,8 @@ fn print_noise(rep: &Report, res: &[AxisResult], physical: bool, unit: &str, rat
         let b = &r.noise.bias_instability;
         let ub = if b.upper_bound {
             " (upper bound: still falling)"
+        } else if b.tau_s <= r.points[0].tau_s {
+            " (not identified: the curve rises from the shortest τ)"
         } else {
             ""
         };
@@ -158,10 +175,10 @@ fn print_noise(rep: &Report, res: &[AxisResult], physical: bool, unit: &str, rat
             (rep.physical)(r, b.tau_s, ub)
         } else {
             format!(
-                "white noise {} {unit}/√Hz; bias instability {:.4e} {unit} at τ {:.0} s{ub}; {} {} {unit}/√s",
+                "white noise {} {unit}/√Hz; bias instability {:.4e} {unit} at τ {}{ub}; {} {} {unit}/√s",
                 opt(r.noise.white.map(|f| f.coefficient), 5),
                 b.value,
-                b.tau_s,
+                fmt_tau(b.tau_s),
                 rep.random_walk,
                 opt(r.noise.rate_random_walk.map(|f| f.coefficient), 6)
             )
@@ -316,6 +333,14 @@ pub fn run(a: Args) -> Result<()> {
     if rec.has_acc
         && let Some(t) = moved_at(&rec.acc, &rec.t_s, rec.rate_hz)
     {
+        if !a.allow_motion {
+            bail!(
+                "{}: the sensor moved or tilted near t = {t:.1} s: the Allan deviation of a \
+                 moving sensor measures the motion, not the noise. Record it still (on a solid \
+                 surface) or cut the log to the still part; --allow-motion analyses it anyway",
+                rec.path.display()
+            );
+        }
         println!(
             "warning: the sensor moved or tilted near t = {t:.1} s: the Allan deviation assumes \
              rest; record it still (on a solid surface) or cut the log to the still part"
