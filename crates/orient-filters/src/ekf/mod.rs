@@ -489,7 +489,23 @@ impl<T: Real> Ekf<T> {
         flags.gyro_saturated = gyr_sat;
 
         // ---- propagation -------------------------------------------------------------
-        let omega = s.gyr - self.bias;
+        // A saturated axis reads its range (the true rate is at least that): integrate the
+        // range. A reading far beyond it (more than the saturation excess) is no saturation
+        // but a glitch: that axis keeps the previous rate. Either way the covariance grows.
+        let mut gyr = s.gyr;
+        if gyr_sat {
+            let range = self.p.gyro_range;
+            let glitch = range * (T::one() + self.p.sat_excess);
+            for k in 0..3 {
+                let w = gyr[k];
+                if w.abs() > glitch || !w.is_finite() {
+                    gyr[k] = self.last_omega[k] + self.bias[k];
+                } else if w.abs() > range {
+                    gyr[k] = w.signum() * range;
+                }
+            }
+        }
+        let omega = gyr - self.bias;
         self.last_omega = omega;
         let rot = self.q.to_rotation_matrix().into_inner();
         let m = rot * dt;

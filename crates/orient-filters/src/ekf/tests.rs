@@ -775,3 +775,35 @@ fn starts_in_fast_motion() {
         assert!(rms < 3.0, "seed {seed}: attitude RMS {rms}°");
     }
 }
+
+/// One corrupted gyro sample (1000 rad/s on one axis, far beyond the 2000 °/s range) in slow
+/// motion: it is a glitch, not a saturation, so the axis keeps its previous rate. It once
+/// turned the attitude by 200° and took 45 s to recover.
+#[test]
+fn a_gyro_glitch_does_not_turn_the_attitude() {
+    let dt = 1.0 / 285.7;
+    let mut sim = Sim::new(77, dt);
+    sim.gyr_noise = 0.01f64.to_radians();
+    sim.acc_noise = 0.002;
+    sim.mag_noise = 0.1;
+    let mut f = Ekf::<f64>::new(EkfSettings::default());
+    let mut worst = 0.0f64;
+    let mut flagged = false;
+    for k in 0..(20.0 / dt) as usize {
+        let t = k as f64 * dt;
+        let w = Vector3::new(0.3 * (0.7 * t).sin(), 0.2, 0.5 * (0.3 * t).cos());
+        let mut s = sim.step::<f64>(w, Vector3::zeros(), Vector3::zeros());
+        if k == 2000 {
+            s.gyr.x = 1000.0;
+        }
+        let e = f.update(&s);
+        flagged |= e.flags.gyro_saturated;
+        if k > 2000 {
+            let (h, i) = errors(&e.q, &sim.q);
+            worst = worst.max((h * h + i * i).sqrt().to_degrees());
+        }
+    }
+    std::println!("one 1000 rad/s gyro glitch: worst attitude error afterwards {worst:.3}°");
+    assert!(flagged);
+    assert!(worst < 1.0, "{worst}");
+}
