@@ -11,11 +11,32 @@ macro_rules! numeric_fields {
                 $s.$f = $val
                     .parse()
                     .map_err(|_| BenchError::Setting(format!("{}: `{}` is not a number", $key, $val)))?;
-                return Ok(());
+                return check_value($key, $s.$f as f64);
             })*
             _ => {}
         }
+        /// Every numeric field's name, for the error on an unknown one.
+        const NUMERIC_FIELDS: &[&str] = &[$(stringify!($f)),*];
     };
+}
+
+/// A numeric setting must be finite; only the declination and the magnetometer delay may be
+/// negative, and the delay is at most a second.
+fn check_value(key: &str, v: f64) -> Result<(), BenchError> {
+    let signed = matches!(key, "mag_declination_deg" | "mag_delay_s");
+    if !v.is_finite() || (!signed && v < 0.0) {
+        return Err(BenchError::Setting(format!(
+            "{key}: {v} is not allowed (must be finite{})",
+            if signed { "" } else { " and not negative" }
+        )));
+    }
+    if key == "mag_delay_s" && v.abs() > 1.0 {
+        return Err(BenchError::Setting(format!(
+            "mag_delay_s: {v} s is not a plausible magnetometer delay (|d| ≤ 1 s; it is in \
+             seconds: 10 ms is 0.01)"
+        )));
+    }
+    Ok(())
 }
 
 /// Applies one `field=value` override to `settings` (field names as in [`EkfSettings`]).
@@ -89,7 +110,10 @@ pub fn settings_override(settings: &mut EkfSettings, kv: &str) -> Result<(), Ben
         settle_gain,
         settle_s,
     );
-    Err(BenchError::Setting(format!("unknown setting `{key}`")))
+    Err(BenchError::Setting(format!(
+        "unknown setting `{key}`; the settings are frame, use_mag, acc_lag_model, {}",
+        NUMERIC_FIELDS.join(", ")
+    )))
 }
 
 #[cfg(test)]
@@ -106,5 +130,13 @@ mod tests {
         assert!(settings_override(&mut s, "nonsense=1").is_err());
         assert!(settings_override(&mut s, "acc_gate_g=x").is_err());
         assert!(settings_override(&mut s, "acc_gate_g").is_err());
+        assert!(settings_override(&mut s, "gyro_noise_dps_rt_hz=-1").is_err());
+        assert!(settings_override(&mut s, "mag_delay_s=5").is_err());
+        assert!(settings_override(&mut s, "mag_delay_s=-0.01").is_ok());
+        assert!(settings_override(&mut s, "acc_gate_g=inf").is_err());
+        let e = settings_override(&mut s, "nonsense=1")
+            .unwrap_err()
+            .to_string();
+        assert!(e.contains("gyro_noise_dps_rt_hz"), "{e}");
     }
 }

@@ -3,7 +3,7 @@
 //!
 //! Columns (see the data set's README): `t_s, gyr_x..z (rad/s), acc_x..z (m/s²), mag_x..z (µT),
 //! ref_qw, ref_qx, ref_qy, ref_qz (sensor to ENU, empty/NaN where markers were lost),
-//! movement (0/1)`.
+//! movement (0/1)`. Without a movement column every row counts.
 
 use crate::BenchError;
 use nalgebra::UnitQuaternion;
@@ -38,10 +38,12 @@ impl Trial {
             q_ref: Vec::with_capacity(records.len()),
             movement: Vec::with_capacity(records.len()),
         };
+        // Without a movement column every row with a reference counts (as `orient fuse`).
+        let has_movement = rd.columns().movement.is_some();
         for r in records {
             trial.samples.push(r.sample);
             trial.q_ref.push(r.ref_q);
-            trial.movement.push(r.movement.unwrap_or(false));
+            trial.movement.push(r.movement.unwrap_or(!has_movement));
         }
         Ok(trial)
     }

@@ -2,7 +2,7 @@
 
 use super::common::{InputOpts, report_gaps};
 use crate::progress;
-use anyhow::{Context, Result};
+use anyhow::{Context, Result, bail};
 use orient_io::calfile::CalFile;
 use orient_io::log::{LogWriter, WriteOptions};
 use std::path::PathBuf;
@@ -40,6 +40,7 @@ pub fn run(a: Args) -> Result<()> {
     // The calibration says what raw units it expects; explicit --units win over it.
     let ro = super::common::read_options_with_cal(&a.input, &a.input_opts, &cal, &a.cal)?;
     let mut reader = orient_io::log::LogReader::open(&a.input, &ro)?;
+    super::common::check_rate_flag(&reader, &a.input_opts, &a.input)?;
     let opts = WriteOptions::like(reader.columns());
     let mut writer = LogWriter::create(&a.output, &opts)?;
     let mut prog = progress::RowProgress::new(
@@ -55,6 +56,9 @@ pub fn run(a: Args) -> Result<()> {
         prog.tick();
     }
     prog.finish();
+    if n == 0 {
+        bail!("{}: no data rows (only a header)", a.input.display());
+    }
     writer.finish()?;
     report_gaps(&reader);
     eprintln!(

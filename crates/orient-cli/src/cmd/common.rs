@@ -142,3 +142,20 @@ pub fn read_options_with_cal(
     )?;
     Ok(ro)
 }
+
+/// `--rate` is for logs without a time column; with one, the time stamps say the rate and a
+/// different `--rate` would only mislead (gap detection, reported rate).
+pub fn check_rate_flag(
+    reader: &orient_io::log::LogReader,
+    opts: &InputOpts,
+    input: &std::path::Path,
+) -> Result<()> {
+    if let (Some(r), Some(t)) = (opts.rate, reader.columns().time.as_ref()) {
+        anyhow::bail!(
+            "{}: --rate {r} is for logs without a time column, but this one has `{t}`: drop \
+             --rate (the time stamps give the rate)",
+            input.display()
+        );
+    }
+    Ok(())
+}

@@ -56,9 +56,13 @@ pub fn run(a: Args) -> Result<()> {
         records.len(),
         span
     );
-    println!(
-        "data: BROAD trial 01 (Laidig et al., Data 6(7), 2021, CC BY 4.0); reference sensor-to-ENU\n"
-    );
+    if a.input.is_none() {
+        println!(
+            "data: BROAD trial 01 (Laidig et al., Data 6(7), 2021, CC BY 4.0); reference sensor-to-ENU\n"
+        );
+    } else {
+        println!("reference read as sensor-to-ENU (the BROAD layout)\n");
+    }
     println!(
         "{:<16} {:>9} {:>10} {:>13} {:>12}",
         "filter (9D)", "total °", "heading °", "inclination °", "ns/sample*"

@@ -295,6 +295,12 @@ impl Score {
                 "error against the reference ({} {over}): total {t:.2}°, heading {h:.2}°, inclination {i:.2}° RMSE",
                 self.scored
             );
+            if i > 90.0 {
+                println!(
+                    "  (an inclination error above 90° means the reference is in another earth \
+                     frame than the output: pass --ref-frame enu|ned|nwu; BROAD's is enu)"
+                );
+            }
         }
     }
 }
@@ -317,7 +323,9 @@ pub fn open_input(
         }
         None => None,
     };
-    Ok((LogReader::open(input, &ro)?, model))
+    let reader = LogReader::open(input, &ro)?;
+    super::common::check_rate_flag(&reader, opts, input)?;
+    Ok((reader, model))
 }
 
 /// Refuses a log whose sensor columns are raw counts when no calibration converts them.
@@ -528,6 +536,9 @@ pub fn run(a: Args) -> Result<()> {
         }
     }
     prog.finish();
+    if score.rows == 0 {
+        bail!("{}: no data rows (only a header)", a.input.display());
+    }
     out.finish()?;
     report_gaps(&reader);
     units.warn(&a.input);

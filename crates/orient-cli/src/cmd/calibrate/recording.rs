@@ -49,6 +49,7 @@ impl Recording {
     pub fn read(path: &Path, opts: &InputOpts, needs: Needs) -> Result<Self> {
         let ro = opts.read_options()?.sensors_optional();
         let mut reader = LogReader::open(path, &ro)?;
+        crate::cmd::common::check_rate_flag(&reader, opts, path)?;
         let cols = reader.columns().clone();
         let name = path.display();
         if needs.acc && cols.acc.is_none() {
@@ -90,6 +91,9 @@ impl Recording {
             gyr.push(rec.sample.gyr);
         }
         rows.finish();
+        if t_s.is_empty() {
+            bail!("{name}: no data rows (only a header)");
+        }
         report_gaps(&reader);
         let rate_hz = match reader.rate_hz() {
             Some(r) => r,
