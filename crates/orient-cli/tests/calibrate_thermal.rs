@@ -123,6 +123,22 @@ fn thermal_refuses_a_small_span_and_a_log_without_temperature() {
     let e = fails(&["calibrate", "thermal", "no_temp.csv", "-o", "x.toml"], d);
     assert!(e.contains("temp_c"), "{e}");
     assert!(!d.join("x.toml").exists());
+    // The accelerometer's bias(T) without its scale and misalignment would absorb the tilt.
+    simulate(d, "warm", WARM_UP);
+    let e = fails(
+        &[
+            "calibrate",
+            "thermal",
+            "warm.csv",
+            "-o",
+            "x.toml",
+            "--sensor",
+            "accel",
+        ],
+        d,
+    );
+    assert!(e.contains("Run `orient calibrate imu` first"), "{e}");
+    assert!(!d.join("x.toml").exists());
 }
 
 /// `--order N` forces the polynomial order (a cubic truth fitted as a line and as a quintic);

@@ -74,9 +74,11 @@ pub enum MagCalError {
     /// as well as the true one.
     #[error(
         "the fit does not describe the readings: their spread in magnitude is {calibrated:.1} % \
-         after calibration but {raw:.1} % before: the sensor was turned too little for the \
-         field's centre to be found. Record again while turning the sensor through all \
-         orientations (every axis up and down, and around)"
+         after calibration but {raw:.1} % before. Either the fit kind cannot describe the \
+         distortion (an offset-only or diagonal fit of a sensor with strong soft iron: try the \
+         full or automatic kind), or the sensor was turned too little for the field's centre to \
+         be found (record again while turning it through all orientations: every axis up and \
+         down, and around)"
     )]
     WorseThanRaw {
         /// `std/mean` of the calibrated magnitudes, %.

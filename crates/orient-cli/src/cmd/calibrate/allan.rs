@@ -263,6 +263,7 @@ fn json_of(res: &[AxisResult], unit: &str) -> serde_json::Value {
 
 /// Runs `orient calibrate allan`.
 pub fn run(a: Args) -> Result<()> {
+    super::recording::check_plot_paths([&a.plot])?;
     let (gyro, accel) = match a.sensor.as_str() {
         "gyro" => (true, false),
         "accel" => (false, true),

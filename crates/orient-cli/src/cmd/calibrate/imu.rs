@@ -135,6 +135,7 @@ fn print_gyro(g: &GyroCalibration, bias: &Vector3<f64>, unit: &str) {
 
 /// Runs `orient calibrate imu`.
 pub fn run(a: Args) -> Result<()> {
+    super::recording::check_plot_paths([&a.plot])?;
     anyhow::ensure!(
         a.gravity.is_finite() && a.gravity > 0.0,
         "--gravity must be positive m/s², not {}",

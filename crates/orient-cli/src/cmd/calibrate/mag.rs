@@ -100,6 +100,7 @@ fn kind(s: &str) -> Result<FitKind> {
 
 /// Runs `orient calibrate mag`.
 pub fn run(a: Args) -> Result<()> {
+    super::recording::check_plot_paths([&a.plot, &a.coverage_plot])?;
     let mut ro = a.input_opts.read_options()?;
     if !a.align {
         ro = ro.sensors_optional();

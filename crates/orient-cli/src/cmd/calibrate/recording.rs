@@ -264,3 +264,31 @@ pub fn value_unit<U: orient_io::log::units::ColumnUnit + Default + std::fmt::Dis
         U::default().to_string()
     }
 }
+
+/// Refuses a plot path that cannot be written, before any work is done (a failing plot at
+/// the end would otherwise lose the calibration): the format from the extension (.png or
+/// .svg) and an existing directory.
+pub fn check_plot_paths<'a>(paths: impl IntoIterator<Item = &'a Option<PathBuf>>) -> Result<()> {
+    for p in paths.into_iter().flatten() {
+        let ext = p
+            .extension()
+            .map(|e| e.to_string_lossy().to_lowercase())
+            .unwrap_or_default();
+        if ext != "png" && ext != "svg" {
+            bail!(
+                "plot {}: the format comes from the extension, which must be .png or .svg",
+                p.display()
+            );
+        }
+        if let Some(dir) = p.parent().filter(|d| !d.as_os_str().is_empty())
+            && !dir.is_dir()
+        {
+            bail!(
+                "plot {}: the directory {} does not exist",
+                p.display(),
+                dir.display()
+            );
+        }
+    }
+    Ok(())
+}

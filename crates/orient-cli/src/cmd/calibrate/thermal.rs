@@ -92,6 +92,7 @@ fn bin_by_temperature(
 
 /// Runs `orient calibrate thermal`.
 pub fn run(a: Args) -> Result<()> {
+    super::recording::check_plot_paths([&a.plot])?;
     let gyro = match a.sensor.as_str() {
         "gyro" => true,
         "accel" => false,
@@ -134,6 +135,15 @@ pub fn run(a: Args) -> Result<()> {
                 s.raw_unit
             );
         }
+    } else if cal.accelerometer.is_none() {
+        // The accelerometer's bias(T) is what remains of a static reading after its scale and
+        // misalignment are removed; without them the tilt of the sensor (gravity times the
+        // scale errors) is read as bias.
+        bail!(
+            "the accelerometer's bias(T) needs its scale and misalignment first: the base \
+             calibration has no accelerometer section. Run `orient calibrate imu` first (same \
+             --output, or --base FILE)"
+        );
     } else if let Some(s) = &cal.accelerometer
         && s.raw_unit != rec.units.acc
     {
