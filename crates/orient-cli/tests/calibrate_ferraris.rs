@@ -145,6 +145,25 @@ fn ferraris_refuses_a_bad_sections_file() {
         d,
     );
     assert!(e.contains("z_rot"), "{e}");
+    // A turn section cut to a fraction of the turn: the integral is far from 360°.
+    std::fs::write(
+        d.join("short.json"),
+        SECTIONS.replace("\"end_s\": 42.0", "\"end_s\": 33.0"),
+    )
+    .unwrap();
+    let e = fails(
+        &[
+            "calibrate",
+            "ferraris",
+            "fe.csv",
+            "--sections",
+            "short.json",
+            "-o",
+            "x.toml",
+        ],
+        d,
+    );
+    assert!(e.contains("x_rot section is not one whole turn"), "{e}");
     assert!(!d.join("x.toml").exists());
 }
 

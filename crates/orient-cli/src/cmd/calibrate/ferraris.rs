@@ -9,6 +9,7 @@ use orient_calib::ferraris::{FerrarisConfig, FerrarisSections, ferraris};
 use orient_core::models::ImuModel;
 use orient_io::calfile::CalFile;
 use orient_io::log::LogUnits;
+use orient_io::log::units::ColumnUnit;
 use std::ops::Range;
 use std::path::{Path, PathBuf};
 
@@ -188,6 +189,23 @@ pub fn run(a: Args) -> Result<()> {
         &cfg,
     )
     .with_context(|| format!("Ferraris calibration of {}", rec.path.display()))?;
+    // With a gyro in physical units the scale must be near 1: a turn section that is not a
+    // whole turn (a wrong section list, a turn cut short) shows up as an absurd scale.
+    if !rec.units.gyr.is_raw() {
+        for (k, axis) in ["x", "y", "z"].iter().enumerate() {
+            let sc = cal.k_g[(k, k)];
+            if !(0.8..=1.25).contains(&sc) {
+                bail!(
+                    "{}: the {axis} turn integrates to {:.1}° instead of {:.1}° (gyro scale \
+                     {sc:.3}): the {axis}_rot section is not one whole turn, or --turn-deg is \
+                     wrong; check the section list",
+                    rec.path.display(),
+                    (turn_angle * sc).to_degrees(),
+                    turn_angle.to_degrees()
+                );
+            }
+        }
+    }
     let (au, gu) = (
         super::recording::value_unit(rec.units.acc),
         super::recording::value_unit(rec.units.gyr),
