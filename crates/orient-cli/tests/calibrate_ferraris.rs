@@ -77,6 +77,22 @@ fn ferraris_recovers_the_simulated_calibration() {
     assert!(ek < 3e-5, "gyro g-sensitivity");
 }
 
+/// Runs `calibrate ferraris fe.csv` with a sections file that must be refused; its error.
+fn ferraris_fails(d: &std::path::Path, sections: &str) -> String {
+    fails(
+        &[
+            "calibrate",
+            "ferraris",
+            "fe.csv",
+            "--sections",
+            sections,
+            "-o",
+            "x.toml",
+        ],
+        d,
+    )
+}
+
 #[test]
 fn ferraris_refuses_a_bad_sections_file() {
     let dir = tempfile::tempdir().unwrap();
@@ -87,18 +103,7 @@ fn ferraris_refuses_a_bad_sections_file() {
     let mut m = v.as_object().unwrap().clone();
     m.remove("z_rot");
     std::fs::write(d.join("missing.json"), serde_json::to_string(&m).unwrap()).unwrap();
-    let e = fails(
-        &[
-            "calibrate",
-            "ferraris",
-            "fe.csv",
-            "--sections",
-            "missing.json",
-            "-o",
-            "x.toml",
-        ],
-        d,
-    );
+    let e = ferraris_fails(d, "missing.json");
     assert!(e.contains("z_rot"), "{e}");
     // Holds swapped between axes: y_p/y_a hold the x axis.
     let swapped = SECTIONS
@@ -111,18 +116,7 @@ fn ferraris_refuses_a_bad_sections_file() {
             "\"y_a\": {\"start_s\": 5.5, \"end_s\": 7.5}",
         );
     std::fs::write(d.join("swapped.json"), swapped).unwrap();
-    let e = fails(
-        &[
-            "calibrate",
-            "ferraris",
-            "fe.csv",
-            "--sections",
-            "swapped.json",
-            "-o",
-            "x.toml",
-        ],
-        d,
-    );
+    let e = ferraris_fails(d, "swapped.json");
     assert!(e.contains("y_p") && e.contains("up and down"), "{e}");
     // Beyond the end of the log.
     std::fs::write(
@@ -132,18 +126,7 @@ fn ferraris_refuses_a_bad_sections_file() {
             .replace("\"start_s\": 64.0", "\"start_s\": 400.0"),
     )
     .unwrap();
-    let e = fails(
-        &[
-            "calibrate",
-            "ferraris",
-            "fe.csv",
-            "--sections",
-            "long.json",
-            "-o",
-            "x.toml",
-        ],
-        d,
-    );
+    let e = ferraris_fails(d, "long.json");
     assert!(e.contains("z_rot"), "{e}");
     // A turn section cut to a fraction of the turn: the integral is far from 360°.
     std::fs::write(
@@ -151,18 +134,7 @@ fn ferraris_refuses_a_bad_sections_file() {
         SECTIONS.replace("\"end_s\": 42.0", "\"end_s\": 33.0"),
     )
     .unwrap();
-    let e = fails(
-        &[
-            "calibrate",
-            "ferraris",
-            "fe.csv",
-            "--sections",
-            "short.json",
-            "-o",
-            "x.toml",
-        ],
-        d,
-    );
+    let e = ferraris_fails(d, "short.json");
     assert!(e.contains("x_rot section is not one whole turn"), "{e}");
     assert!(!d.join("x.toml").exists());
 }
