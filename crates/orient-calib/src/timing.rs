@@ -202,7 +202,7 @@ pub fn estimate_mag_delay(
         (ei - ej).norm_squared() / norm2
     };
     // Drop pairs disturbed at zero delay (a residual far beyond the typical one).
-    let mut r0: Vec<f64> = pairs.iter().map(|p| residual(0.0, p)).collect();
+    let r0: Vec<f64> = pairs.iter().map(|p| residual(0.0, p)).collect();
     let mut sorted = r0.clone();
     sorted.sort_by(f64::total_cmp);
     let median = sorted[sorted.len() / 2];
@@ -212,7 +212,6 @@ pub fn estimate_mag_delay(
         .filter(|(_, r)| **r <= 9.0 * median)
         .map(|(p, _)| *p)
         .collect();
-    r0.clear();
     let cost_over = |set: &[(usize, usize)], d: f64| -> f64 {
         (set.iter().map(|p| residual(d, p)).sum::<f64>() / set.len() as f64).sqrt()
     };

@@ -39,8 +39,7 @@ pub fn run(a: Args) -> Result<()> {
         .with_context(|| format!("calibration file {}", a.cal.display()))?;
     // The calibration says what raw units it expects; explicit --units win over it.
     let ro = super::common::read_options_with_cal(&a.input, &a.input_opts, &cal, &a.cal)?;
-    let mut reader = orient_io::log::LogReader::open(&a.input, &ro)?;
-    super::common::check_rate_flag(&reader, &a.input_opts, &a.input)?;
+    let mut reader = a.input_opts.open_log(&a.input, &ro)?;
     let opts = WriteOptions::like(reader.columns());
     let mut writer = LogWriter::create(&a.output, &opts)?;
     let mut prog = progress::RowProgress::new(

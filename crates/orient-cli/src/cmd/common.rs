@@ -21,6 +21,25 @@ pub struct InputOpts {
 }
 
 impl InputOpts {
+    /// Opens `input` with the reader options `ro` (built from these flags). `--rate` is for
+    /// logs without a time column; with one, the time stamps say the rate and a different
+    /// `--rate` would only mislead (gap detection, reported rate), so it is refused.
+    pub fn open_log(
+        &self,
+        input: &std::path::Path,
+        ro: &ReadOptions,
+    ) -> Result<orient_io::log::LogReader> {
+        let reader = orient_io::log::LogReader::open(input, ro)?;
+        if let (Some(r), Some(t)) = (self.rate, reader.columns().time.as_ref()) {
+            anyhow::bail!(
+                "{}: --rate {r} is for logs without a time column, but this one has `{t}`: drop \
+                 --rate (the time stamps give the rate)",
+                input.display()
+            );
+        }
+        Ok(reader)
+    }
+
     /// The reader options these flags describe.
     pub fn read_options(&self) -> Result<ReadOptions> {
         let mut o = ReadOptions::default();
@@ -141,21 +160,4 @@ pub fn read_options_with_cal(
         cal_path,
     )?;
     Ok(ro)
-}
-
-/// `--rate` is for logs without a time column; with one, the time stamps say the rate and a
-/// different `--rate` would only mislead (gap detection, reported rate).
-pub fn check_rate_flag(
-    reader: &orient_io::log::LogReader,
-    opts: &InputOpts,
-    input: &std::path::Path,
-) -> Result<()> {
-    if let (Some(r), Some(t)) = (opts.rate, reader.columns().time.as_ref()) {
-        anyhow::bail!(
-            "{}: --rate {r} is for logs without a time column, but this one has `{t}`: drop \
-             --rate (the time stamps give the rate)",
-            input.display()
-        );
-    }
-    Ok(())
 }

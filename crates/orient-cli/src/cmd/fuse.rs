@@ -323,9 +323,7 @@ pub fn open_input(
         }
         None => None,
     };
-    let reader = LogReader::open(input, &ro)?;
-    super::common::check_rate_flag(&reader, opts, input)?;
-    Ok((reader, model))
+    Ok((opts.open_log(input, &ro)?, model))
 }
 
 /// Refuses a log whose sensor columns are raw counts when no calibration converts them.
@@ -516,7 +514,8 @@ pub fn run(a: Args) -> Result<()> {
     } else {
         for rec in reader.by_ref() {
             let rec = rec?;
-            units.add(&correct(rec.sample));
+            let sample = correct(rec.sample);
+            units.add(&sample);
             let e = match aided_ekf.as_mut() {
                 Some(ekf) => {
                     if let Some(from) = aid_frame
@@ -525,9 +524,9 @@ pub fn run(a: Args) -> Result<()> {
                         ekf.aid_velocity(rec.sample.t_s, v);
                         fixes += 1;
                     }
-                    orient_core::filter::OrientationFilter::update(ekf, &correct(rec.sample))
+                    orient_core::filter::OrientationFilter::update(ekf, &sample)
                 }
-                None => filter.update(&correct(rec.sample)),
+                None => filter.update(&sample),
             };
             out.write(rec.sample.t_s, &e)?;
             score.add(&e, rec.ref_q.as_ref(), rec.movement, ref_frame);

@@ -10,7 +10,7 @@ use orient_core::Vector3;
 use orient_core::models::{ImuModel, IntrinsicModel};
 use orient_io::calfile::CalFile;
 use orient_io::log::units::ColumnUnit;
-use orient_io::log::{LogReader, LogUnits, MagUnit};
+use orient_io::log::{LogUnits, MagUnit};
 use std::path::PathBuf;
 
 /// The long help of the subcommand (set on the subcommand, where the short help is too).
@@ -105,7 +105,7 @@ pub fn run(a: Args) -> Result<()> {
     if !a.align {
         ro = ro.sensors_optional();
     }
-    let mut reader = LogReader::open(&a.input, &ro)?;
+    let mut reader = a.input_opts.open_log(&a.input, &ro)?;
     let raw_unit = reader.units().mag;
     if reader.columns().mag.is_none() {
         bail!(

@@ -6,7 +6,7 @@ use crate::progress;
 use anyhow::{Result, bail};
 use orient_calib::static_detect::StaticDetectConfig;
 use orient_core::Vector3;
-use orient_io::log::{LogReader, LogUnits};
+use orient_io::log::LogUnits;
 use std::path::{Path, PathBuf};
 
 /// The sensors a calibration needs from a recording.
@@ -48,8 +48,7 @@ impl Recording {
     /// to provide and how to map them).
     pub fn read(path: &Path, opts: &InputOpts, needs: Needs) -> Result<Self> {
         let ro = opts.read_options()?.sensors_optional();
-        let mut reader = LogReader::open(path, &ro)?;
-        crate::cmd::common::check_rate_flag(&reader, opts, path)?;
+        let mut reader = opts.open_log(path, &ro)?;
         let cols = reader.columns().clone();
         let name = path.display();
         if needs.acc && cols.acc.is_none() {
