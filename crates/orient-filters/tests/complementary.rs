@@ -1,6 +1,7 @@
 //! Complementary filter: convergence, tracking and sign in NED and ENU, f32 and f64, bad input,
 //! and its time constants.
 
+#[macro_use]
 mod ref_signals;
 
 use orient_core::Real;
@@ -14,39 +15,15 @@ fn make<T: Real>(frame: EarthFrame) -> Complementary<T> {
     Complementary::new(ComplementarySettings::default().with_frame(frame))
 }
 
-#[test]
-fn converges_from_wrong_start_f64() {
-    // τ = 1 s (tilt) and 2 s (heading): 60° decays below 0.1° in ~13 s.
-    check_converges(make::<f64>, Complementary::set_attitude, 20.0, 0.1);
-}
-
-#[test]
-fn converges_from_wrong_start_f32() {
-    check_converges(make::<f32>, Complementary::set_attitude, 20.0, 0.1);
-}
-
-#[test]
-fn tracks_rotation_about_each_axis() {
-    check_tracks_axes(make::<f64>, 0.05);
-    check_tracks_axes(make::<f32>, 0.05);
-}
-
-#[test]
-fn yaw_sign_is_hand_checked() {
-    check_yaw_sign(make::<f64>);
-    check_yaw_sign(make::<f32>);
-}
-
-#[test]
-fn nan_input_never_gives_nan() {
-    check_nan(make::<f64>);
-    check_nan(make::<f32>);
-}
-
-#[test]
-fn time_gaps_are_flagged() {
-    check_time_gaps(make::<f64>);
-}
+// τ = 1 s (tilt) and 2 s (heading): 60° decays below 0.1° in ~13 s.
+reference_filter_tests!(
+    make: make,
+    set: Complementary::set_attitude,
+    converge_s: 20.0,
+    converge_deg: 0.1,
+    track_deg: 0.05,
+    gaps: f64,
+);
 
 #[test]
 fn tilt_error_decays_with_the_time_constant() {

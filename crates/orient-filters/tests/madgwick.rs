@@ -1,5 +1,6 @@
 //! Madgwick filter: convergence, tracking and sign in NED and ENU, f32 and f64, bad input.
 
+#[macro_use]
 mod ref_signals;
 
 use orient_core::Real;
@@ -13,39 +14,15 @@ fn make<T: Real>(frame: EarthFrame) -> Madgwick<T> {
     Madgwick::new(MadgwickSettings::default().with_frame(frame))
 }
 
-#[test]
-fn converges_from_wrong_start_f64() {
-    // β ≈ 0.076 rad/s ≈ 4.3 °/s: a 70° error needs about 20 s.
-    check_converges(make::<f64>, Madgwick::set_attitude, 30.0, 0.5);
-}
-
-#[test]
-fn converges_from_wrong_start_f32() {
-    check_converges(make::<f32>, Madgwick::set_attitude, 30.0, 0.5);
-}
-
-#[test]
-fn tracks_rotation_about_each_axis() {
-    check_tracks_axes(make::<f64>, 0.5);
-    check_tracks_axes(make::<f32>, 0.5);
-}
-
-#[test]
-fn yaw_sign_is_hand_checked() {
-    check_yaw_sign(make::<f64>);
-    check_yaw_sign(make::<f32>);
-}
-
-#[test]
-fn nan_input_never_gives_nan() {
-    check_nan(make::<f64>);
-    check_nan(make::<f32>);
-}
-
-#[test]
-fn time_gaps_are_flagged() {
-    check_time_gaps(make::<f64>);
-}
+// β ≈ 0.076 rad/s ≈ 4.3 °/s: a 70° error needs about 20 s.
+reference_filter_tests!(
+    make: make,
+    set: Madgwick::set_attitude,
+    converge_s: 30.0,
+    converge_deg: 0.5,
+    track_deg: 0.5,
+    gaps: f64,
+);
 
 #[test]
 fn imu_form_converges_in_tilt() {

@@ -1,6 +1,7 @@
 //! Mahony filter: convergence, tracking and sign in NED and ENU, bias learning, f32 and f64,
 //! bad input.
 
+#[macro_use]
 mod ref_signals;
 
 use orient_core::Real;
@@ -14,40 +15,16 @@ fn make<T: Real>(frame: EarthFrame) -> Mahony<T> {
     Mahony::new(MahonySettings::default().with_frame(frame))
 }
 
-#[test]
-fn converges_from_wrong_start_f64() {
-    // The bias the integral term picks up during the transient bleeds off with the loop's slow
-    // time constant (≈ k_P/k_I = 20 s), and the heading gain at 60° dip is only ≈ k_P/4.
-    check_converges(make::<f64>, Mahony::set_attitude, 100.0, 0.3);
-}
-
-#[test]
-fn converges_from_wrong_start_f32() {
-    check_converges(make::<f32>, Mahony::set_attitude, 100.0, 0.3);
-}
-
-#[test]
-fn tracks_rotation_about_each_axis() {
-    check_tracks_axes(make::<f64>, 0.2);
-    check_tracks_axes(make::<f32>, 0.2);
-}
-
-#[test]
-fn yaw_sign_is_hand_checked() {
-    check_yaw_sign(make::<f64>);
-    check_yaw_sign(make::<f32>);
-}
-
-#[test]
-fn nan_input_never_gives_nan() {
-    check_nan(make::<f64>);
-    check_nan(make::<f32>);
-}
-
-#[test]
-fn time_gaps_are_flagged() {
-    check_time_gaps(make::<f32>);
-}
+// The bias the integral term picks up during the transient bleeds off with the loop's slow
+// time constant (≈ k_P/k_I = 20 s), and the heading gain at 60° dip is only ≈ k_P/4.
+reference_filter_tests!(
+    make: make,
+    set: Mahony::set_attitude,
+    converge_s: 100.0,
+    converge_deg: 0.3,
+    track_deg: 0.2,
+    gaps: f32,
+);
 
 fn learns_bias<T: Real>(frame: EarthFrame) {
     // k_P = 2 rad/s, k_I = 0.2 rad/s²: the slowest loop (heading, whose gain at 60° dip is

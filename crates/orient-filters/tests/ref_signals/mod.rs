@@ -384,3 +384,47 @@ pub fn check_reset<T: Real, F: OrientationFilter<T>>(mut make: impl FnMut(EarthF
         assert!(err < 1e-3, "{} {frame}: initial error {err}°", f.name());
     }
 }
+
+/// The tests every reference filter passes, with its own tolerances: convergence from a wrong
+/// start (`converge_s` of simulated time, then within `converge_deg`) in f64 and f32, tracking
+/// of rotations about each axis (within `track_deg`), the hand-checked yaw sign, NaN input and
+/// time gaps (checked in the float type `gaps`). `make::<T>(frame)` builds the filter and
+/// `set` is its `set_attitude`.
+#[allow(unused_macros)] // chr_modes uses the helpers but not this set
+macro_rules! reference_filter_tests {
+    (make: $make:ident, set: $set:expr, converge_s: $cs:expr, converge_deg: $cd:expr,
+     track_deg: $td:expr, gaps: $g:ty $(,)?) => {
+        #[test]
+        fn converges_from_wrong_start_f64() {
+            check_converges($make::<f64>, $set, $cs, $cd);
+        }
+
+        #[test]
+        fn converges_from_wrong_start_f32() {
+            check_converges($make::<f32>, $set, $cs, $cd);
+        }
+
+        #[test]
+        fn tracks_rotation_about_each_axis() {
+            check_tracks_axes($make::<f64>, $td);
+            check_tracks_axes($make::<f32>, $td);
+        }
+
+        #[test]
+        fn yaw_sign_is_hand_checked() {
+            check_yaw_sign($make::<f64>);
+            check_yaw_sign($make::<f32>);
+        }
+
+        #[test]
+        fn nan_input_never_gives_nan() {
+            check_nan($make::<f64>);
+            check_nan($make::<f32>);
+        }
+
+        #[test]
+        fn time_gaps_are_flagged() {
+            check_time_gaps($make::<$g>);
+        }
+    };
+}
