@@ -23,7 +23,10 @@ macro_rules! numeric_fields {
 /// A numeric setting must be finite; only the declination and the magnetometer delay may be
 /// negative, and the delay is at most a second.
 fn check_value(key: &str, v: f64) -> Result<(), BenchError> {
-    let signed = matches!(key, "mag_declination_deg" | "mag_delay_s");
+    let signed = matches!(
+        key,
+        "mag_declination_deg" | "mag_delay_s" | "mag_delay_min_s" | "mag_delay_max_s"
+    );
     if !v.is_finite() || (!signed && v < 0.0) {
         return Err(BenchError::Setting(format!(
             "{key}: {v} is not allowed (must be finite{})",
@@ -79,11 +82,17 @@ pub fn settings_override(settings: &mut EkfSettings, kv: &str) -> Result<(), Ben
         gyro_saturation_excess,
         acc_lpf_tau_s,
         mag_delay_s,
+        mag_delay_window_s,
+        mag_delay_max_s,
+        mag_delay_min_s,
         aid_max_interval_s,
         aid_timeout_s,
         acc_lpf_order,
         acc_noise_deg_rt_hz,
         acc_adapt_scale_g,
+        acc_outlier_g,
+        acc_consistency_window_s,
+        acc_consistency_gain,
         acc_gate_g,
         acc_max_reject_s,
         mag_heading_noise_deg_rt_hz,
@@ -107,6 +116,8 @@ pub fn settings_override(settings: &mut EkfSettings, kv: &str) -> Result<(), Ben
         gap_rate_sigma_dps,
         init_tilt_sigma_deg,
         init_heading_sigma_deg,
+        tilt_sigma_floor_deg,
+        heading_sigma_floor_deg,
         settle_gain,
         settle_s,
     );

@@ -2,7 +2,7 @@
 
 use crate::frame::EarthFrame;
 use crate::{ImuSample, Real};
-use nalgebra::{UnitQuaternion, Vector3};
+use nalgebra::{UnitQuaternion, Vector2, Vector3};
 
 /// Diagnostic flags of one filter step. A filter that does not detect a condition leaves its
 /// flag `false`.
@@ -34,6 +34,11 @@ pub struct Estimate<T: Real> {
     pub frame: EarthFrame,
     /// 1-σ uncertainty of roll, pitch and yaw (rad), where the filter tracks a covariance.
     pub sigma_rpy: Option<Vector3<T>>,
+    /// 1-σ of the inclination and of the heading (rad), where the filter tracks a covariance:
+    /// `(√(P_xx + P_yy), √P_zz)` of the earth-frame attitude error. They are the σ of the
+    /// BROAD benchmark's inclination and heading errors (rotations about horizontal axes, and
+    /// about the vertical, of the earth frame), unlike the roll/pitch/yaw σ, which mix them.
+    pub sigma_tilt_heading: Option<Vector2<T>>,
     /// Gyro-bias estimate (rad/s, sensor frame), where the filter estimates one.
     pub gyro_bias: Option<Vector3<T>>,
     /// Gravity-free acceleration in the sensor frame, m/s².

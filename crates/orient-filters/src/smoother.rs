@@ -19,7 +19,9 @@
 //! disturbance, or a tilt that was wrong while the accelerometer was rejected, is corrected
 //! from the future samples.
 
-use crate::ekf::{Ekf, EkfSettings, Mat6, StepRecord, Vec6, sigma_rpy};
+use crate::ekf::{
+    Ekf, EkfSettings, Mat6, StepRecord, Vec6, reported_cov, sigma_rpy, sigma_tilt_heading,
+};
 use alloc::vec::Vec;
 use nalgebra::{UnitQuaternion, Vector3};
 use orient_core::filter::Estimate;
@@ -104,7 +106,9 @@ impl<T: Real> RtsSmoother<T> {
                 let rot = q_s.to_rotation_matrix().into_inner();
                 e.q = q_s;
                 e.gyro_bias = Some(b_s);
-                e.sigma_rpy = Some(sigma_rpy(&rot, &p_s));
+                let reported = reported_cov(&p_s, &settings);
+                e.sigma_rpy = Some(sigma_rpy(&rot, &reported));
+                e.sigma_tilt_heading = Some(sigma_tilt_heading(&reported));
                 e.lin_acc_earth = rot * self.acc[k] - g_up;
                 e.lin_acc_body = rot.transpose() * e.lin_acc_earth;
             }

@@ -45,6 +45,11 @@ impl<T: Real> MagReference<T> {
         }
     }
 
+    /// The tracked reference norm, once there is one.
+    pub(crate) fn norm(&self) -> Option<T> {
+        self.ref_norm
+    }
+
     /// Classifies one sample of field `norm` and `dip` (rad) and updates the tracked
     /// reference. `gyr_norm_rad_s` is the bias-corrected rotation rate, `dt_s` the time since
     /// the previous magnetometer sample.

@@ -84,10 +84,15 @@ struct Params<T: Real> {
     acc_tau: T,
     acc_var_density: T,
     acc_adapt_scale: T,
+    acc_outlier: T,
+    acc_cons_window: T,
+    acc_cons_gain: T,
     acc_gate: T,
     acc_max_reject: T,
     mag_var_density: T,
-    mag_delay: T,
+    mag_delay_window: T,
+    mag_delay_max: T,
+    mag_delay_min: T,
     mag_norm_th: T,
     mag_dip_th: T,
     mag_ref_tau: T,
@@ -135,10 +140,15 @@ impl<T: Real> Params<T> {
             acc_tau: c(s.acc_lpf_tau_s.max(0.0)),
             acc_var_density: c(sq(s.acc_noise_deg_rt_hz * d2r)),
             acc_adapt_scale: c((s.acc_adapt_scale_g * s.gravity_m_s2).max(1e-9)),
+            acc_outlier: c(s.acc_outlier_g * s.gravity_m_s2),
+            acc_cons_window: c(s.acc_consistency_window_s.max(1e-6)),
+            acc_cons_gain: c(2.0 * s.acc_consistency_gain * s.acc_lpf_tau_s.max(0.0)),
             acc_gate: c(s.acc_gate_g * s.gravity_m_s2),
             acc_max_reject: c(s.acc_max_reject_s),
             mag_var_density: c(sq(s.mag_heading_noise_deg_rt_hz * d2r)),
-            mag_delay: c(s.mag_delay_s),
+            mag_delay_window: c(s.mag_delay_window_s.max(1e-3)),
+            mag_delay_max: c(s.mag_delay_max_s),
+            mag_delay_min: c(s.mag_delay_min_s.min(s.mag_delay_max_s)),
             mag_norm_th: c(s.mag_norm_threshold),
             mag_dip_th: c(s.mag_dip_threshold_deg * d2r),
             mag_ref_tau: c(s.mag_ref_tau_s.max(1e-9)),
@@ -183,6 +193,11 @@ pub(crate) fn exp_small<T: Real>(v: &Vector3<T>) -> UnitQuaternion<T> {
         UnitQuaternion::from_scaled_axis(*v)
     }
 }
+
+/// A magnetometer sample whose norm is this factor above (or below) the tracked reference is
+/// a glitch and is dropped (no real disturbance near a sensor changes the field that much
+/// without the sensor itself being at a magnet, where heading is lost anyway).
+const MAG_OUTLIER_FACTOR: f64 = 4.0;
 
 /// Length of the start-up phase after a start in motion, in accelerometer low-pass time
 /// constants: the tilt covariance floor fades over it and the bias is not learnt from the tilt.
@@ -261,6 +276,18 @@ pub struct Ekf<T: Real> {
     /// The same for the first stage of the low-pass.
     lag_j1: Matrix3<T>,
     lpf_age_s: T,
+    /// Excess variance per axis of the tilt innovation over what the covariance explains
+    /// (rad², exponential average over [`EkfSettings::acc_consistency_window_s`]).
+    acc_excess_var: T,
+    /// Mean of the tilt innovation over the same window (rad): a tilt error is a slow offset
+    /// of the innovation, the accelerometer's error its fluctuation about this mean.
+    /// A slower low-pass (3 τ) of the same strapdown-frame specific force: the wander of the
+    /// τ low-pass about it is the error the τ low-pass still carries (see `acc_excess_var`).
+    f_slow: Vector3<T>,
+    /// Magnetometer delay behind the gyro in use, s (fixed or estimated online).
+    mag_delay: T,
+    /// Mean square of the delay sensitivity `∂ψ/∂d` (1/s²), for the online estimate.
+    mag_delay_sgg: T,
     /// Error-state correction of this sample's updates, applied once at the end (the
     /// measurements of one sample are processed sequentially with the same linearisation
     /// point, each residual corrected by `H · pending`: the same as one stacked update).
@@ -304,6 +331,14 @@ impl<T: Real> Ekf<T> {
             lag_j: Matrix3::zeros(),
             lag_j1: Matrix3::zeros(),
             lpf_age_s: T::zero(),
+            acc_excess_var: T::zero(),
+            f_slow: Vector3::zeros(),
+            mag_delay: if settings.mag_delay_s.is_nan() {
+                T::zero()
+            } else {
+                T::c(settings.mag_delay_s)
+            },
+            mag_delay_sgg: T::zero(),
             pending: Vec6::zeros(),
             t_prev: 0.0,
             t_last_mag: 0.0,
@@ -325,6 +360,7 @@ impl<T: Real> Ekf<T> {
                 q: UnitQuaternion::identity(),
                 frame: settings.frame,
                 sigma_rpy: None,
+                sigma_tilt_heading: None,
                 gyro_bias: None,
                 lin_acc_body: Vector3::zeros(),
                 lin_acc_earth: Vector3::zeros(),
@@ -341,6 +377,12 @@ impl<T: Real> Ekf<T> {
     /// The current attitude (sensor to earth).
     pub fn attitude(&self) -> UnitQuaternion<T> {
         self.q
+    }
+
+    /// The magnetometer delay behind the gyro in use, s: the fixed
+    /// [`EkfSettings::mag_delay_s`], or the online estimate when that is NaN (the default).
+    pub fn mag_delay_s(&self) -> T {
+        self.mag_delay
     }
 
     /// The current gyro-bias estimate, rad/s.
@@ -449,6 +491,15 @@ impl<T: Real> Ekf<T> {
         // A magnetometer sample counts when finite, wanted, and new (sample-and-hold
         // magnetometers repeat the previous value between their own samples).
         let mut mag = s.mag.filter(|m| self.settings.use_mag && fin(m));
+        // A single absurd field (a glitch: a quarter or four times the tracked reference
+        // norm) is dropped before it reaches any state, the disturbance detector included.
+        if let (Some(m), Some(rn)) = (mag, self.mag_ref.norm()) {
+            let n = m.norm();
+            if !(n < rn * T::c(MAG_OUTLIER_FACTOR) && n > rn / T::c(MAG_OUTLIER_FACTOR)) {
+                mag = None;
+                flags.mag_disturbed = true;
+            }
+        }
         if mag.is_some() && mag == self.last_mag {
             mag = None;
         }
@@ -555,8 +606,18 @@ impl<T: Real> Ekf<T> {
 
         // ---- accelerometer low-pass in the almost-inertial frame --------------------------
         // With an external aid, its linear acceleration is removed: what is left is −g.
+        // A specific force beyond any plausible range (EkfSettings::acc_outlier_g) is a glitch:
+        // it enters no state (low-pass, rest detector, tilt), the gyro alone propagates.
+        let acc_ok = s.acc.norm() < self.p.acc_outlier;
+        if !acc_ok {
+            flags.acc_rejected = true;
+        }
         let aid = self.aid_at(s.t_s).unwrap_or_else(Vector3::zeros);
-        let f_inst = self.q * (s.acc - aid);
+        let f_inst = if acc_ok {
+            self.q * (s.acc - aid)
+        } else {
+            self.f_lpf
+        };
         self.lpf_age_s += dt;
         // One first-order stage of τ, or two cascaded stages of τ/2 each (a critically damped
         // second-order low-pass with the same mean delay and a −40 dB/decade roll-off). A
@@ -580,6 +641,18 @@ impl<T: Real> Ekf<T> {
         } else {
             self.f_lpf += (f_inst - self.f_lpf) * alpha;
         }
+        {
+            // Accelerometer consistency, independent of the attitude error: corrections rotate
+            // both low-passes with the attitude, so with gravity alone they agree whatever the
+            // tilt error. The wander of the τ low-pass about the 3τ one is the part of the
+            // linear acceleration (and of the gyro error) the τ low-pass did not average out.
+            let a3 = (alpha / T::c(3.0)).min(T::one());
+            self.f_slow += (f_inst - self.f_slow) * a3;
+            let d = (self.f_lpf - self.f_slow) / self.p.g;
+            let h2 = (d.x * d.x + d.y * d.y) * T::c(0.5);
+            let a = (dt / self.p.acc_cons_window).min(T::one());
+            self.acc_excess_var += (h2 - self.acc_excess_var) * a;
+        }
         if self.settings.acc_lag_model {
             // Every stored sample of the low-pass was rotated into the earth frame with the
             // attitude of its own time; the bias error integrated since then (`∫R dt δb`) is
@@ -595,7 +668,7 @@ impl<T: Real> Ekf<T> {
         }
 
         // ---- rest: the gyro measures the bias -------------------------------------------
-        if !gyr_sat && !gap {
+        if !gyr_sat && !gap && acc_ok {
             let at_rest = self.rest.update(
                 &s.gyr,
                 &self.bias,
@@ -636,8 +709,9 @@ impl<T: Real> Ekf<T> {
         if adapt > T::one() {
             flags.acc_rejected = true;
         }
-        if use_acc && f_norm > T::c(0.1) * self.p.g {
-            let r = self.p.acc_var_density / dt_r * (T::one() + adapt * adapt) * settle;
+        if use_acc && acc_ok && f_norm > T::c(0.1) * self.p.g {
+            let var = self.p.acc_var_density / dt_r;
+            let mult = (T::one() + adapt * adapt) * settle;
             let z = self.f_lpf / f_norm;
             let w = omega.norm() / self.p.bias_motion_rate;
             let beta = T::one() / (T::one() + w * w);
@@ -659,7 +733,7 @@ impl<T: Real> Ekf<T> {
             } else {
                 beta
             };
-            self.update_tilt(&Vector2::new(z.x, z.y), r, beta);
+            self.update_tilt(&Vector2::new(z.x, z.y), var, mult, dt, dt_r, beta);
             for i in 0..2 {
                 if self.cov[(i, i)] < start_floor {
                     self.cov[(i, i)] = start_floor;
@@ -668,17 +742,16 @@ impl<T: Real> Ekf<T> {
         }
 
         // ---- magnetometer: heading only -----------------------------------------------------
-        if let Some(mut mag) = mag {
-            if self.p.mag_delay != T::zero() {
-                // The field was sampled `d` before the gyro: bring it to the gyro's time with
-                // the body-frame kinematics of a fixed earth vector, ṁ = −ω × m.
-                mag -= omega.cross(&mag) * self.p.mag_delay;
-            }
+        if let Some(raw) = mag {
+            // The field was sampled `d` before the gyro: bring it to the gyro's time with the
+            // body-frame kinematics of a fixed earth vector, ṁ = −ω × m.
+            let wxm = omega.cross(&raw);
+            let mag = raw - wxm * self.mag_delay;
             let dt_mag = T::c(s.t_s - self.t_last_mag).max(dt_r).min(T::one());
             self.t_last_mag = s.t_s;
             if !self.heading_initialised {
                 self.align_heading(&mag);
-            } else if !self.update_heading(&mag, &omega, dt_mag, settle) {
+            } else if !self.update_heading(&mag, &wxm, &omega, dt_mag, settle) {
                 flags.mag_disturbed = true;
             }
         }
@@ -723,7 +796,7 @@ impl<T: Real> Ekf<T> {
         mag: Option<&Vector3<T>>,
     ) -> Option<(UnitQuaternion<T>, bool)> {
         let n = acc.norm();
-        if !(n > T::c(0.05) * self.p.g) {
+        if !(n > T::c(0.05) * self.p.g && n < self.p.acc_outlier) {
             return None;
         }
         let a = acc / n;
@@ -771,6 +844,7 @@ impl<T: Real> Ekf<T> {
         }
         self.f_lpf = self.q * s.acc;
         self.f_lpf1 = self.f_lpf;
+        self.f_slow = self.f_lpf;
         self.lag_j = Matrix3::zeros();
         self.lag_j1 = Matrix3::zeros();
         self.lpf_age_s = T::zero();
@@ -818,6 +892,7 @@ impl<T: Real> Ekf<T> {
         self.heading_initialised = heading || self.heading_initialised;
         self.f_lpf = self.q * s.acc;
         self.f_lpf1 = self.f_lpf;
+        self.f_slow = self.f_lpf;
         self.lag_j = Matrix3::zeros();
         self.lag_j1 = Matrix3::zeros();
         self.lpf_age_s = T::zero();
@@ -862,6 +937,7 @@ impl<T: Real> Ekf<T> {
         self.q = rz * self.q;
         self.f_lpf = rz * self.f_lpf;
         self.f_lpf1 = rz * self.f_lpf1;
+        self.f_slow = rz * self.f_slow;
         let rzm = rz.to_rotation_matrix().into_inner();
         self.lag_j = rzm * self.lag_j;
         self.lag_j1 = rzm * self.lag_j1;
@@ -921,9 +997,11 @@ impl<T: Real> Ekf<T> {
             // bias (keeps the measurement model `δθ + J δb` exact for a constant bias).
             self.f_lpf = exp_small(&(dth + self.lag_j * db)) * self.f_lpf;
             self.f_lpf1 = exp_small(&(dth + self.lag_j1 * db)) * self.f_lpf1;
+            self.f_slow = exp_small(&(dth + self.lag_j * (db * T::c(3.0)))) * self.f_slow;
         } else {
             self.f_lpf = dq * self.f_lpf;
             self.f_lpf1 = dq * self.f_lpf1;
+            self.f_slow = dq * self.f_slow;
         }
         self.bias += db;
     }
@@ -932,7 +1010,10 @@ impl<T: Real> Ekf<T> {
     /// `r = [−s ε_y, s ε_x] + v` with `ε = δθ + J δb` (the lag model, `J = 0` when it is off)
     /// and `s` the sign of the earth z axis pointing up. `beta` scales the gain on the bias (1: optimal); the Joseph form
     /// `P ← (I − KH) P (I − KH)ᵀ + K R Kᵀ` keeps the covariance right for any gain.
-    fn update_tilt(&mut self, r: &Vector2<T>, var: T, beta: T) {
+    /// `var` is the nominal per-sample variance and `mult` its motion/settling factor; the
+    /// consistency term (see [`EkfSettings::acc_consistency_gain`]) is added from the
+    /// innovation's excess variance, learnt here.
+    fn update_tilt(&mut self, r: &Vector2<T>, var: T, mult: T, dt: T, dt_r: T, beta: T) {
         let s = self.p.up_s;
         let j = &self.lag_j;
         // H = [[0, −s, 0, −s J₁ᵀ], [s, 0, 0, s J₀ᵀ]] (J₀, J₁ the rows of the lag matrix).
@@ -945,12 +1026,18 @@ impl<T: Real> Ekf<T> {
         }
         let pht = self.cov * h.transpose();
         let mut sm = h * pht;
+        let r = r - h * self.pending;
+        let _ = dt;
+        // The bias learns only from the share of the tilt information that is real: with the
+        // accelerometer less consistent than its nominal density says, the bias gain is scaled
+        // by the ratio of nominal to effective density² (the Joseph form keeps P right).
+        let extra = self.p.acc_cons_gain * self.acc_excess_var / dt_r;
+        let var = (var + extra) * mult;
         sm[(0, 0)] += var;
         sm[(1, 1)] += var;
         let Some(si) = sm.try_inverse() else {
             return;
         };
-        let r = r - h * self.pending;
         let mut k = pht * si;
         if beta < T::one() {
             for i in 3..6 {
@@ -985,7 +1072,15 @@ impl<T: Real> Ekf<T> {
 
     /// Heading update from the magnetometer. Returns false when the field was judged disturbed
     /// and the update skipped.
-    fn update_heading(&mut self, m: &Vector3<T>, omega: &Vector3<T>, dt_mag: T, settle: T) -> bool {
+    /// `wxm` is `ω × m` of the raw field (for the online delay estimate).
+    fn update_heading(
+        &mut self,
+        m: &Vector3<T>,
+        wxm: &Vector3<T>,
+        omega: &Vector3<T>,
+        dt_mag: T,
+        settle: T,
+    ) -> bool {
         let p = self.p;
         let me = self.q * m;
         let n = m.norm();
@@ -1057,11 +1152,39 @@ impl<T: Real> Ekf<T> {
         } else if r * r <= p.mag_gate2 * s {
             self.mag_innov_reject_s = T::zero();
             self.mag_innov_recovering = false;
+            if self.mag_reject_s == T::zero() {
+                self.learn_mag_delay(&me, wxm, h2, r, dt_mag);
+            }
         }
         if !(s > T::zero()) {
             s = var;
         }
         self.apply_heading(&h, &v, s, r)
+    }
+
+    /// Online estimate of the magnetometer's delay behind the gyro from an accepted heading
+    /// innovation `r` of the compensated field `me` (earth frame, horizontal norm² `h2`).
+    /// With the true delay `d` and the estimate `d̂`, `r = e_ψ − (d − d̂)·g`, `g = ∂ψ/∂d` the
+    /// heading change of the field along `−ω × m`; a normalised least-mean-squares step with
+    /// forgetting ([`EkfSettings::mag_delay_window_s`]) drives the correlation of `r` and `g`
+    /// to zero. The heading error `e_ψ` is uncorrelated with the rotation rate on average, so
+    /// the estimate converges to `d` over motion; at rest `g = 0` and it holds.
+    fn learn_mag_delay(&mut self, me: &Vector3<T>, wxm: &Vector3<T>, h2: T, r: T, dt_mag: T) {
+        if !self.settings.mag_delay_s.is_nan() {
+            return;
+        }
+        let dme = self.q * (-wxm);
+        let g = (me.x * dme.y - me.y * dme.x) / h2;
+        let a = (dt_mag / self.p.mag_delay_window).min(T::one());
+        self.mag_delay_sgg += (g * g - self.mag_delay_sgg) * a;
+        // Rotation must have been seen (|g| of a few °/s on average) before a step is taken.
+        let floor = T::c(1e-3);
+        if self.mag_delay_sgg > floor {
+            let step = a * r * g / self.mag_delay_sgg;
+            self.mag_delay = (self.mag_delay - step)
+                .max(self.p.mag_delay_min)
+                .min(self.p.mag_delay_max);
+        }
     }
 
     /// Rank-one Joseph-form update with the gain projected on the heading component:
@@ -1117,10 +1240,12 @@ impl<T: Real> Ekf<T> {
         let g_up = self.p.up * self.p.g;
         let lin_earth = rot * s.acc - g_up;
         let lin_body = rot.transpose() * lin_earth;
+        let reported = reported_cov(&self.cov, &self.settings);
         let e = Estimate {
             q: self.q,
             frame: self.settings.frame,
-            sigma_rpy: Some(sigma_rpy(&rot, &self.cov)),
+            sigma_rpy: Some(sigma_rpy(&rot, &reported)),
+            sigma_tilt_heading: Some(sigma_tilt_heading(&reported)),
             gyro_bias: Some(self.bias),
             lin_acc_body: lin_body,
             lin_acc_earth: lin_earth,
@@ -1134,6 +1259,29 @@ impl<T: Real> Ekf<T> {
 fn flags_rejected(mut f: FilterFlags) -> FilterFlags {
     f.sample_rejected = true;
     f
+}
+
+/// The covariance the filter reports: its own, plus the floors of the errors it cannot
+/// observe ([`EkfSettings::tilt_sigma_floor_deg`], [`EkfSettings::heading_sigma_floor_deg`]) on
+/// the attitude block. Only the output uses it; the gains use the filter's own.
+pub(crate) fn reported_cov<T: Real>(cov: &Mat6<T>, s: &EkfSettings) -> Mat6<T> {
+    let d2r = core::f64::consts::PI / 180.0;
+    let t = s.tilt_sigma_floor_deg * d2r;
+    let h = s.heading_sigma_floor_deg * d2r;
+    let mut c = *cov;
+    c[(0, 0)] += T::c(0.5 * t * t);
+    c[(1, 1)] += T::c(0.5 * t * t);
+    c[(2, 2)] += T::c(h * h);
+    c
+}
+
+/// 1-σ of the inclination `√(P_xx + P_yy)` and of the heading `√P_zz` from the earth-frame
+/// attitude covariance (see [`Estimate::sigma_tilt_heading`]).
+pub(crate) fn sigma_tilt_heading<T: Real>(cov: &Mat6<T>) -> Vector2<T> {
+    Vector2::new(
+        (cov[(0, 0)] + cov[(1, 1)]).max(T::zero()).sqrt(),
+        cov[(2, 2)].max(T::zero()).sqrt(),
+    )
 }
 
 /// 1-σ of roll, pitch and yaw from the earth-frame attitude covariance. With Z-Y-X angles,

@@ -29,12 +29,13 @@ pub struct EkfSettings {
     /// Gyro bias random walk, °/s/√s (how fast the bias may wander). Default 0.002.
     pub gyro_bias_rw_dps_rt_s: f64,
     /// Rate-proportional gyro noise (scale-factor and misalignment errors, which grow with the
-    /// rotation rate), √s: the attitude process noise grows by `(k·|ω|)²·Δt`. Default 3e-5:
-    /// at 300 °/s the attitude process noise is 1.5 times that of the gyro noise density
-    /// alone, which lets the accelerometer and magnetometer correct faster during fast
-    /// rotations. On BROAD it lowers the mean inclination error from 0.771° to 0.762° and the
-    /// total from 2.28° to 2.20°, almost all of it on the three trials above 300 °/s (08, 28,
-    /// 30), without changing the slow trials by more than 0.01°.
+    /// rotation rate), √s: the attitude process noise grows by `(k·|ω|)²·Δt`. Default 1e-3
+    /// (a 0.1 % scale-factor or misalignment error that persists for about a second): at
+    /// 300 °/s the attitude then becomes uncertain by about 0.3° per second. It is what keeps
+    /// the tilt honest in fast rotation now that the accelerometer is weighted by its
+    /// consistency (which falls in fast rotation, from the centripetal accelerations): with the
+    /// earlier 3e-5 the tilt drifted by 10° on BROAD's fast rotation trials. Chosen with the
+    /// consistency weight, leave-one-folder-out (crates/orient-bench/results/README.md).
     pub gyro_scale_noise_rt_s: f64,
     /// Rotation rate at which the accelerometer's gain on the bias is halved, °/s. The bias
     /// gain is faded out with `1 / (1 + (|ω|/rate)²)` (the covariance update uses the Joseph
@@ -68,6 +69,28 @@ pub struct EkfSettings {
     /// Density of the remaining (low-frequency) error of the filtered gravity direction, °/√Hz.
     /// Default 0.025.
     pub acc_noise_deg_rt_hz: f64,
+    /// A specific force above this norm, in g, is a glitch (beyond the range of any
+    /// motion-tracking accelerometer, ±16 g and less) and enters no state. Default 50.
+    pub acc_outlier_g: f64,
+    /// Window of the accelerometer consistency estimate, s: the filter tracks the mean square
+    /// of the tilt innovation beyond what its own covariance explains (covariance matching,
+    /// R. K. Mehra, "On the identification of variances and adaptive Kalman filtering", IEEE
+    /// TAC 15(2), 1970), i.e. how far the low-passed gravity direction wanders from the
+    /// gyro-propagated attitude. Default 10.
+    pub acc_consistency_window_s: f64,
+    /// Weight `k` of the accelerometer consistency in its noise density. The filter keeps a
+    /// second, slower low-pass (3 τ) of the same strapdown-frame specific force; corrections
+    /// rotate both with the attitude, so with gravity alone they agree whatever the tilt
+    /// error, and the wander of the τ low-pass about the slower one, `σ_e²` per horizontal axis
+    /// (mean over [`Self::acc_consistency_window_s`]), is the error the τ low-pass still
+    /// carries. The density² becomes `acc_noise² + k·2τ·σ_e²` (a coloured error of variance `σ²`
+    /// and correlation time `τ` has the low-frequency density `2σ²τ`, so `k = 1` is the
+    /// physical value). The accelerometer is trusted as much as it agrees with the gyro: gait,
+    /// pockets, running and vibration are weighted down without a preset, slow motions keep
+    /// the nominal trust. Default 0.3, chosen leave-one-folder-out between BROAD and the
+    /// smartphone set (the middle of the range 0.1–1 that is good on both; see
+    /// crates/orient-bench/results/README.md).
+    pub acc_consistency_gain: f64,
     /// Deviation of the accelerometer norm from gravity at which its noise doubles, in g.
     /// The variance grows as `1 + (dev / scale)²`. The deviation is that of the *filtered*
     /// specific force (in the almost-inertial frame), so only sustained accelerations count.
@@ -93,10 +116,20 @@ pub struct EkfSettings {
     pub mag_heading_noise_deg_rt_hz: f64,
     /// Delay of the magnetometer behind the gyro, s: each magnetometer sample is brought to
     /// the time of the gyro sample it arrives with before it is used (`m − d·ω × m`, the
-    /// body-frame kinematics of an earth-fixed vector). A sensor property: measure it from
-    /// motion data with `orient calibrate timing` (orient-calib `timing`); the BROAD sensor's
-    /// is 10.3 ms. Default 0 (unknown sensor).
+    /// body-frame kinematics of an earth-fixed vector). NaN (the default) estimates it online
+    /// from the heading innovations during rotation (see `Ekf::mag_delay_s`), within
+    /// ±[`Self::mag_delay_max_s`]; a finite value fixes it (measure it from motion data with
+    /// `orient calibrate timing`; the BROAD sensor's is 10.3 ms).
     pub mag_delay_s: f64,
+    /// Memory of the online delay estimate, s of magnetometer time. Default 30.
+    pub mag_delay_window_s: f64,
+    /// Upper bound of the online delay estimate, s. Default 0.1 (a magnetometer sampled at
+    /// 10 Hz behind a 100 Hz gyro).
+    pub mag_delay_max_s: f64,
+    /// Lower bound of the online delay estimate, s: a magnetometer can lead the gyro only by
+    /// the gyro's own filter delay, a few ms. Default −0.02. (A field that turns with the
+    /// sensor, a magnet on the device, correlates with the rotation like a negative delay.)
+    pub mag_delay_min_s: f64,
     /// Magnetic declination (east of true north), °. The heading is referred to true north
     /// with it; 0 refers to magnetic north. Default 0.
     pub mag_declination_deg: f64,
@@ -149,6 +182,16 @@ pub struct EkfSettings {
     pub init_tilt_sigma_deg: f64,
     /// 1-σ of heading right after the magnetometer initialisation, °. Default 10.
     pub init_heading_sigma_deg: f64,
+    /// 1-σ of the inclination error the filter cannot observe, added to the reported tilt
+    /// covariance (not to the one its gains use), °: an accelerometer offset of `b` tilts the
+    /// gravity direction by `b/g`, and no motion-free filter can tell it from a tilt. The
+    /// default 1° is an offset of 17 mg, typical of a consumer MEMS accelerometer after its
+    /// factory calibration (data sheets give ±40–60 mg before it). Default 1.
+    pub tilt_sigma_floor_deg: f64,
+    /// 1-σ of the heading error the filter cannot observe, added to the reported heading
+    /// covariance, °: the local field's deviation from magnetic north (indoors several degrees
+    /// near steel) and the residual of the hard/soft-iron calibration. Default 2.
+    pub heading_sigma_floor_deg: f64,
     /// Gain of the fast settling phase: for the first `settle_s` seconds the measurement
     /// densities are divided by this factor, so the filter settles within them from any start.
     /// Default 4.
@@ -165,7 +208,7 @@ impl Default for EkfSettings {
             use_mag: true,
             gyro_noise_dps_rt_hz: 0.01,
             gyro_bias_rw_dps_rt_s: 0.002,
-            gyro_scale_noise_rt_s: 3e-5,
+            gyro_scale_noise_rt_s: 1e-3,
             bias_motion_rate_dps: f64::INFINITY,
             gyro_bias_init_dps: 0.5,
             gyro_range_dps: 2000.0,
@@ -174,13 +217,19 @@ impl Default for EkfSettings {
             acc_lpf_order: 1,
             acc_lag_model: true,
             acc_noise_deg_rt_hz: 0.025,
+            acc_outlier_g: 50.0,
+            acc_consistency_window_s: 10.0,
+            acc_consistency_gain: 0.3,
             acc_adapt_scale_g: 0.2,
             acc_gate_g: 0.5,
             acc_max_reject_s: 3.0,
             aid_max_interval_s: 1.0,
             aid_timeout_s: 1.0,
             mag_heading_noise_deg_rt_hz: 0.15,
-            mag_delay_s: 0.0,
+            mag_delay_s: f64::NAN,
+            mag_delay_window_s: 30.0,
+            mag_delay_max_s: 0.1,
+            mag_delay_min_s: -0.02,
             mag_declination_deg: 0.0,
             mag_norm_threshold: 0.1,
             mag_dip_threshold_deg: 10.0,
@@ -201,6 +250,8 @@ impl Default for EkfSettings {
             gap_rate_sigma_dps: 30.0,
             init_tilt_sigma_deg: 3.0,
             init_heading_sigma_deg: 10.0,
+            tilt_sigma_floor_deg: 1.0,
+            heading_sigma_floor_deg: 2.0,
             settle_gain: 4.0,
             settle_s: 1.0,
         }
