@@ -14,14 +14,23 @@ fn main() {
     let path = args.next().expect("trial");
     let mut s = EkfSettings::with_frame(EarthFrame::Enu);
     let mut smoothed = false;
+    let mut from = f64::NEG_INFINITY;
     while let Some(a) = args.next() {
         match a.as_str() {
             "--set" => settings_override(&mut s, &args.next().unwrap()).unwrap(),
             "--smooth" => smoothed = true,
+            "--from" => from = args.next().unwrap().parse().unwrap(),
             _ => panic!("{a}"),
         }
     }
-    let trial = Trial::load(std::path::Path::new(&path)).unwrap();
+    let mut trial = Trial::load(std::path::Path::new(&path)).unwrap();
+    let keep: Vec<bool> = trial.samples.iter().map(|x| x.t_s >= from).collect();
+    let mut it = keep.iter();
+    trial.samples.retain(|_| *it.next().unwrap());
+    let mut it = keep.iter();
+    trial.q_ref.retain(|_| *it.next().unwrap());
+    let mut it = keep.iter();
+    trial.movement.retain(|_| *it.next().unwrap());
     let est: Vec<_> = if smoothed {
         orient_filters::smoother::smooth(s, &trial.samples)
     } else {

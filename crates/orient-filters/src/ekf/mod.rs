@@ -1152,8 +1152,10 @@ impl<T: Real> Ekf<T> {
         } else if r * r <= p.mag_gate2 * s {
             self.mag_innov_reject_s = T::zero();
             self.mag_innov_recovering = false;
-            if self.mag_reject_s == T::zero() {
-                self.learn_mag_delay(&me, wxm, h2, r, dt_mag);
+            // The delay is learnt from an undisturbed field once the heading has had one
+            // window to settle (a start inside a disturbance would teach it the disturbance).
+            if self.mag_reject_s == T::zero() && self.time_since_init_s >= p.mag_delay_window {
+                self.learn_mag_delay(&me, wxm, h2, r, T::c(3.0) * s.sqrt(), dt_mag);
             }
         }
         if !(s > T::zero()) {
@@ -1169,7 +1171,17 @@ impl<T: Real> Ekf<T> {
     /// forgetting ([`EkfSettings::mag_delay_window_s`]) drives the correlation of `r` and `g`
     /// to zero. The heading error `e_ψ` is uncorrelated with the rotation rate on average, so
     /// the estimate converges to `d` over motion; at rest `g = 0` and it holds.
-    fn learn_mag_delay(&mut self, me: &Vector3<T>, wxm: &Vector3<T>, h2: T, r: T, dt_mag: T) {
+    /// The innovation is clipped at `sd` (3 σ of the innovation: a Huber step), so that a disturbance the
+    /// detector missed moves the estimate little.
+    fn learn_mag_delay(
+        &mut self,
+        me: &Vector3<T>,
+        wxm: &Vector3<T>,
+        h2: T,
+        r: T,
+        sd: T,
+        dt_mag: T,
+    ) {
         if !self.settings.mag_delay_s.is_nan() {
             return;
         }
@@ -1180,6 +1192,7 @@ impl<T: Real> Ekf<T> {
         // Rotation must have been seen (|g| of a few °/s on average) before a step is taken.
         let floor = T::c(1e-3);
         if self.mag_delay_sgg > floor {
+            let r = r.max(-sd).min(sd);
             let step = a * r * g / self.mag_delay_sgg;
             self.mag_delay = (self.mag_delay - step)
                 .max(self.p.mag_delay_min)

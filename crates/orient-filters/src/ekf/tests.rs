@@ -685,7 +685,9 @@ fn lag_model_learns_the_bias_in_rotation() {
 /// Fast rotation about the vertical (200 °/s) with a magnetometer that is 12 ms late: the
 /// heading is off by ≈ 2.4° without compensation; `mag_delay_s` removes the offset.
 /// Returns the RMS heading error (°) over the last 20 s.
-fn delayed_magnetometer(compensate: bool) -> f64 {
+/// `delay`: `Some(d)` fixes the compensation at `d`, `None` estimates it online (the default).
+/// Also returns the delay in use at the end, s.
+fn delayed_magnetometer(delay: Option<f64>) -> (f64, f64) {
     let dt = 0.004;
     let delay_steps = 3; // 12 ms
     let mut sim = Sim::new(21, dt);
@@ -694,7 +696,7 @@ fn delayed_magnetometer(compensate: bool) -> f64 {
     sim.mag_noise = 0.2;
     sim.q = UnitQuaternion::from_euler_angles(0.2, -0.1, 0.3);
     let settings = EkfSettings {
-        mag_delay_s: if compensate { 0.012 } else { 0.0 },
+        mag_delay_s: delay.unwrap_or(f64::NAN),
         ..EkfSettings::default()
     };
     let mut f = Ekf::<f64>::new(settings);
@@ -717,16 +719,62 @@ fn delayed_magnetometer(compensate: bool) -> f64 {
             n += 1;
         }
     }
-    (sum2 / n as f64).sqrt().to_degrees()
+    ((sum2 / n as f64).sqrt().to_degrees(), f.mag_delay_s())
 }
 
 #[test]
 fn magnetometer_delay_is_compensated() {
-    let late = delayed_magnetometer(false);
-    let fixed = delayed_magnetometer(true);
-    std::println!("200 °/s with a 12 ms late magnetometer: heading RMS {late:.3}° → {fixed:.3}°");
+    let (late, _) = delayed_magnetometer(Some(0.0));
+    let (fixed, _) = delayed_magnetometer(Some(0.012));
+    let (online, d) = delayed_magnetometer(None);
+    std::println!(
+        "200 °/s with a 12 ms late magnetometer: heading RMS {late:.3}° uncompensated, \
+         {fixed:.3}° with the true delay, {online:.3}° with the online estimate ({:.2} ms)",
+        d * 1e3
+    );
     assert!(late > 1.5, "{late}");
     assert!(fixed < 0.3, "{fixed}");
+    // The online estimate converges within the first 20 s (the score starts at 20 s).
+    assert!((d - 0.012).abs() < 0.002, "online delay {d}");
+    assert!(online < 0.5, "{online}");
+}
+
+/// Issue 9, item 4: one absurd accelerometer sample (1e6 m/s²) and one absurd magnetometer
+/// sample (1e4 × the field) in a minute of slow rotation must not reach any state.
+#[test]
+fn single_sample_glitches_are_gated() {
+    let dt = 0.01;
+    let run = |glitch: bool| {
+        let mut sim = Sim::new(5, dt);
+        sim.gyr_noise = 0.01f64.to_radians();
+        sim.acc_noise = 0.002;
+        sim.mag_noise = 0.2;
+        let mut f = Ekf::<f64>::new(EkfSettings::default());
+        let mut worst: f64 = 0.0;
+        for k in 0..6000 {
+            let t = k as f64 * dt;
+            let w = Vector3::new(0.2 * (0.3 * t).sin(), 0.1, 0.2 * (0.2 * t).cos());
+            let mut s = sim.step::<f64>(w, Vector3::zeros(), Vector3::zeros());
+            if glitch && k == 2000 {
+                s.acc = Vector3::new(1e6, 0.0, 0.0);
+            }
+            if glitch && k == 3000 {
+                s.mag = s.mag.map(|m| m * 1e4);
+            }
+            let e = f.update(&s);
+            if k > 1000 {
+                let (h, i) = errors(&e.q, &sim.q);
+                worst = worst.max(h.max(i));
+            }
+        }
+        worst.to_degrees()
+    };
+    let clean = run(false);
+    let glitched = run(true);
+    std::println!(
+        "worst error after the first 10 s: clean {clean:.3}°, with glitches {glitched:.3}°"
+    );
+    assert!(glitched < clean + 0.2, "{glitched} vs {clean}");
 }
 
 /// A log that starts in fast motion (up to 300 °/s about a wandering axis, linear
