@@ -96,6 +96,7 @@ pub fn settings_override(settings: &mut EkfSettings, kv: &str) -> Result<(), Ben
         acc_gate_g,
         acc_max_reject_s,
         mag_heading_noise_deg_rt_hz,
+        mag_consistency_gain,
         mag_declination_deg,
         mag_norm_threshold,
         mag_dip_threshold_deg,

@@ -87,6 +87,7 @@ struct Params<T: Real> {
     acc_outlier: T,
     acc_cons_window: T,
     acc_cons_gain: T,
+    mag_cons_gain: T,
     acc_gate: T,
     acc_max_reject: T,
     mag_var_density: T,
@@ -143,6 +144,7 @@ impl<T: Real> Params<T> {
             acc_outlier: c(s.acc_outlier_g * s.gravity_m_s2),
             acc_cons_window: c(s.acc_consistency_window_s.max(1e-6)),
             acc_cons_gain: c(2.0 * s.acc_consistency_gain * s.acc_lpf_tau_s.max(0.0)),
+            mag_cons_gain: c(2.0 * s.mag_consistency_gain * s.acc_lpf_tau_s.max(0.0)),
             acc_gate: c(s.acc_gate_g * s.gravity_m_s2),
             acc_max_reject: c(s.acc_max_reject_s),
             mag_var_density: c(sq(s.mag_heading_noise_deg_rt_hz * d2r)),
@@ -284,6 +286,11 @@ pub struct Ekf<T: Real> {
     /// A slower low-pass (3 τ) of the same strapdown-frame specific force: the wander of the
     /// τ low-pass about it is the error the τ low-pass still carries (see `acc_excess_var`).
     f_slow: Vector3<T>,
+    /// Low-pass of the earth-frame field in the strapdown frame (the heading consistency).
+    m_lpf: Vector3<T>,
+    m_lpf_ok: bool,
+    /// Mean square wander of the field heading about its low-pass, rad².
+    mag_wander_var: T,
     /// Magnetometer delay behind the gyro in use, s (fixed or estimated online).
     mag_delay: T,
     /// Mean square of the delay sensitivity `∂ψ/∂d` (1/s²), for the online estimate.
@@ -339,6 +346,9 @@ impl<T: Real> Ekf<T> {
                 T::c(settings.mag_delay_s)
             },
             mag_delay_sgg: T::zero(),
+            m_lpf: Vector3::zeros(),
+            m_lpf_ok: false,
+            mag_wander_var: T::zero(),
             pending: Vec6::zeros(),
             t_prev: 0.0,
             t_last_mag: 0.0,
@@ -947,6 +957,7 @@ impl<T: Real> Ekf<T> {
         }
         self.cov[(2, 2)] = self.p.init_heading_var;
         self.heading_initialised = true;
+        self.m_lpf_ok = false;
         self.feed_mag_reference(m);
     }
 
@@ -991,6 +1002,7 @@ impl<T: Real> Ekf<T> {
         let dq = exp_small(&dth);
         self.q = dq * self.q;
         self.q.renormalize_fast();
+        self.m_lpf = dq * self.m_lpf;
         if self.settings.acc_lag_model {
             // The stored samples would have been rotated with the corrected bias: their lag
             // `J δb` shrinks with the bias error as if they had been integrated with the new
@@ -1113,6 +1125,24 @@ impl<T: Real> Ekf<T> {
             self.mag_reject_s = T::zero();
         }
         let h2 = me.x * me.x + me.y * me.y;
+        // Consistency of the field heading with the gyro, as for the accelerometer: the field
+        // is low-passed in the strapdown frame (corrections rotate it with the attitude), so
+        // with a homogeneous field the two agree whatever the heading error; the wander of the
+        // instantaneous heading about the low-passed one (inhomogeneity, calibration residual,
+        // delay, gyro error) raises the heading noise density
+        // (`EkfSettings::mag_consistency_gain`).
+        if self.m_lpf_ok {
+            self.m_lpf += (me - self.m_lpf) * (dt_mag / p.acc_tau.max(dt_mag));
+        } else {
+            self.m_lpf = me;
+            self.m_lpf_ok = true;
+        }
+        if h2 > T::c(1e-2) * n * n {
+            let w = wrap_pi(T::atan2(me.y, me.x) - T::atan2(self.m_lpf.y, self.m_lpf.x));
+            let a = (dt_mag / p.acc_cons_window).min(T::one());
+            self.mag_wander_var += (w * w - self.mag_wander_var) * a;
+        }
+        var += p.mag_cons_gain * self.mag_wander_var / dt_mag * settle;
         if !(h2 > T::c(1e-2) * n * n) {
             // Field almost vertical: no heading information.
             return true;

@@ -29,9 +29,9 @@ pub struct EkfSettings {
     /// Gyro bias random walk, °/s/√s (how fast the bias may wander). Default 0.002.
     pub gyro_bias_rw_dps_rt_s: f64,
     /// Rate-proportional gyro noise (scale-factor and misalignment errors, which grow with the
-    /// rotation rate), √s: the attitude process noise grows by `(k·|ω|)²·Δt`. Default 1e-3
-    /// (a 0.1 % scale-factor or misalignment error that persists for about a second): at
-    /// 300 °/s the attitude then becomes uncertain by about 0.3° per second. It is what keeps
+    /// rotation rate), √s: the attitude process noise grows by `(k·|ω|)²·Δt`. Default 3e-3
+    /// (a 0.3 % scale-factor or misalignment error that persists for about a second): at
+    /// 300 °/s the attitude then becomes uncertain by about 0.9° per second. It is what keeps
     /// the tilt honest in fast rotation now that the accelerometer is weighted by its
     /// consistency (which falls in fast rotation, from the centripetal accelerations): with the
     /// earlier 3e-5 the tilt drifted by 10° on BROAD's fast rotation trials. Chosen with the
@@ -87,9 +87,8 @@ pub struct EkfSettings {
     /// and correlation time `τ` has the low-frequency density `2σ²τ`, so `k = 1` is the
     /// physical value). The accelerometer is trusted as much as it agrees with the gyro: gait,
     /// pockets, running and vibration are weighted down without a preset, slow motions keep
-    /// the nominal trust. Default 0.3, chosen leave-one-folder-out between BROAD and the
-    /// smartphone set (the middle of the range 0.1–1 that is good on both; see
-    /// crates/orient-bench/results/README.md).
+    /// the nominal trust. Default 1 (the physical value; the range 0.3–3 is good on both
+    /// BROAD and the smartphone set, see crates/orient-bench/results/README.md).
     pub acc_consistency_gain: f64,
     /// Deviation of the accelerometer norm from gravity at which its noise doubles, in g.
     /// The variance grows as `1 + (dev / scale)²`. The deviation is that of the *filtered*
@@ -112,6 +111,16 @@ pub struct EkfSettings {
     /// that the filter is unaided again. Default 1.0.
     pub aid_timeout_s: f64,
 
+    /// Weight of the magnetometer heading's consistency with the gyro in its noise density,
+    /// as [`Self::acc_consistency_gain`] for the accelerometer: the field is low-passed (τ =
+    /// [`Self::acc_lpf_tau_s`]) in the strapdown frame and the wander of its heading about the
+    /// low-pass, `σ_ψ²`, adds `k·2τ·σ_ψ²` to the heading noise density². Indoors the field
+    /// direction wanders by ±10–15° as a phone walks through a building (measured on the
+    /// smartphone set with the optical reference), and this wander is mostly that of the field
+    /// along the path, which the low-pass at one place cannot separate from heading noise:
+    /// the weight is therefore well below the physical 1. Default 0.1, chosen
+    /// leave-one-folder-out (good range 0.05–0.2 on both folders).
+    pub mag_consistency_gain: f64,
     /// Density of the low-frequency error of the magnetometer heading, °/√Hz. Default 0.15.
     pub mag_heading_noise_deg_rt_hz: f64,
     /// Delay of the magnetometer behind the gyro, s: each magnetometer sample is brought to
@@ -208,7 +217,7 @@ impl Default for EkfSettings {
             use_mag: true,
             gyro_noise_dps_rt_hz: 0.01,
             gyro_bias_rw_dps_rt_s: 0.002,
-            gyro_scale_noise_rt_s: 1e-3,
+            gyro_scale_noise_rt_s: 3e-3,
             bias_motion_rate_dps: f64::INFINITY,
             gyro_bias_init_dps: 0.5,
             gyro_range_dps: 2000.0,
@@ -219,12 +228,13 @@ impl Default for EkfSettings {
             acc_noise_deg_rt_hz: 0.025,
             acc_outlier_g: 50.0,
             acc_consistency_window_s: 10.0,
-            acc_consistency_gain: 0.3,
+            acc_consistency_gain: 1.0,
             acc_adapt_scale_g: 0.2,
             acc_gate_g: 0.5,
             acc_max_reject_s: 3.0,
             aid_max_interval_s: 1.0,
             aid_timeout_s: 1.0,
+            mag_consistency_gain: 0.1,
             mag_heading_noise_deg_rt_hz: 0.15,
             mag_delay_s: f64::NAN,
             mag_delay_window_s: 30.0,
@@ -279,6 +289,11 @@ impl EkfSettings {
     pub fn offline_with_frame(frame: EarthFrame) -> Self {
         Self {
             mag_heading_noise_deg_rt_hz: Self::OFFLINE_MAG_HEADING_NOISE_DEG_RT_HZ,
+            // The RTS backward pass does not yet cope with the consistency-weighted heading
+            // (with the forward default 0.1 one smartphone trial is smoothed to 48°, its
+            // forward run is 12°); without it the smoother is the most robust (worst smartphone
+            // trial 20°). See crates/orient-bench/results/README.md.
+            mag_consistency_gain: 0.0,
             ..Self::with_frame(frame)
         }
     }

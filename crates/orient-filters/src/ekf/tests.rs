@@ -338,9 +338,11 @@ fn sustained_turn_at_0_3_g() {
         "30 s turn at 0.3 g (0.2 rad/s), 6D: worst inclination error f64 {w64:.2}°, f32 \
          {w32:.2}°; 30 s after the turn {a64:.2}° / {a32:.2}°"
     );
-    // Unaided, a slow turn's centripetal acceleration is indistinguishable from tilt for the
-    // accelerometer low-pass (it rotates at the turn rate only): the filter tilts by about
-    // the apparent-gravity angle atan(0.3) = 16.7° plus lag. It must recover afterwards.
+    // Unaided, a slow turn's centripetal acceleration is hard to tell from tilt for the
+    // accelerometer low-pass (it rotates at the turn rate only): without the consistency
+    // weighting the filter tilted by about the apparent-gravity angle atan(0.3) = 16.7° plus
+    // lag (19.9° worst); with it the disagreement of the two strapdown low-passes de-weights
+    // the accelerometer and the gyro holds the tilt. It must recover afterwards either way.
     assert!(w64 < 30.0 && w32 < 30.0, "{w64} {w32}");
     assert!(a64 < 1.5 && a32 < 1.5, "{a64} {a32}");
 }
@@ -362,7 +364,10 @@ fn sustained_turn_with_velocity_aid() {
     // that error for a few seconds (a real vehicle does not reach 0.3 g in one step).
     assert!(w64 < 1.5 && w32 < 1.5, "{w64} {w32}");
     assert!(r64 < 0.2 && r32 < 0.2, "{r64} {r32}");
-    assert!(r_unaided > 10.0, "{r_unaided}");
+    // Unaided, the accelerometer consistency weighting (the two strapdown low-passes disagree
+    // while the centripetal acceleration turns with the vehicle) already holds the tilt on the
+    // gyro of this simulation; the aid must not be worse than that.
+    assert!(r64 <= r_unaided + 0.02, "{r64} {r_unaided}");
 }
 
 /// Settles within 2 s from arbitrary starting attitudes while moving.
@@ -684,7 +689,7 @@ fn lag_model_learns_the_bias_in_rotation() {
 
 /// Fast rotation about the vertical (200 °/s) with a magnetometer that is 12 ms late: the
 /// heading is off by ≈ 2.4° without compensation; `mag_delay_s` removes the offset.
-/// Returns the RMS heading error (°) over the last 20 s.
+/// Returns the RMS heading error (°) over the last 20 s of 100 s.
 /// `delay`: `Some(d)` fixes the compensation at `d`, `None` estimates it online (the default).
 /// Also returns the delay in use at the end, s.
 fn delayed_magnetometer(delay: Option<f64>) -> (f64, f64) {
@@ -702,7 +707,7 @@ fn delayed_magnetometer(delay: Option<f64>) -> (f64, f64) {
     let mut f = Ekf::<f64>::new(settings);
     let mut past_mag = std::collections::VecDeque::new();
     let (mut sum2, mut n) = (0.0, 0);
-    for k in 0..10_000 {
+    for k in 0..25_000 {
         // Body rate with a large vertical component and a slow wobble.
         let t = k as f64 * dt;
         let w = Vector3::new(0.3 * (0.5 * t).sin(), 0.3 * (0.7 * t).cos(), 3.5);
@@ -714,7 +719,7 @@ fn delayed_magnetometer(delay: Option<f64>) -> (f64, f64) {
             None
         };
         let e = f.update(&s);
-        if k >= 5_000 {
+        if k >= 20_000 {
             sum2 += errors(&e.q, &sim.q).0.powi(2);
             n += 1;
         }
@@ -734,7 +739,8 @@ fn magnetometer_delay_is_compensated() {
     );
     assert!(late > 1.5, "{late}");
     assert!(fixed < 0.3, "{fixed}");
-    // The online estimate converges within the first 20 s (the score starts at 20 s).
+    // The online estimate starts after one window (30 s) and has converged by 80 s, where
+    // the score starts.
     assert!((d - 0.012).abs() < 0.002, "online delay {d}");
     assert!(online < 0.5, "{online}");
 }
