@@ -12,7 +12,7 @@
 
 use crate::BenchError;
 use crate::trial::{Trial, trial_files};
-use nalgebra::UnitQuaternion;
+use nalgebra::{UnitQuaternion, Vector2};
 use orient_core::filter::OrientationFilter;
 use orient_core::frame::EarthFrame;
 use serde::Serialize;
@@ -30,7 +30,8 @@ pub fn sample_errors(q: &UnitQuaternion<f64>, q_ref: &UnitQuaternion<f64>) -> (f
     (total, heading, incl)
 }
 
-/// RMSE of the three errors, degrees.
+/// RMSE of the three errors, degrees, and (for filters that report a covariance) how often
+/// the reported 1-σ covers the error.
 #[derive(Clone, Copy, Debug, Default, PartialEq, Serialize)]
 pub struct Errors {
     /// Total attitude error, °.
@@ -39,6 +40,13 @@ pub struct Errors {
     pub heading_deg: f64,
     /// Inclination error, °.
     pub inclination_deg: f64,
+    /// Share (0–1) of the scored samples whose |heading error| ≤ 3 σ_heading, where the
+    /// filter reports σ ([`orient_core::filter::Estimate::sigma_tilt_heading`]).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub heading_within_3sigma: Option<f64>,
+    /// Share (0–1) of the scored samples whose inclination error ≤ 3 σ_tilt.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub tilt_within_3sigma: Option<f64>,
 }
 
 impl Errors {
@@ -46,16 +54,26 @@ impl Errors {
     pub fn mean<'a>(it: impl IntoIterator<Item = &'a Errors>) -> Errors {
         let mut n = 0.0;
         let mut m = Errors::default();
+        let (mut ch, mut ct, mut nc) = (0.0, 0.0, 0.0);
         for e in it {
             m.total_deg += e.total_deg;
             m.heading_deg += e.heading_deg;
             m.inclination_deg += e.inclination_deg;
             n += 1.0;
+            if let (Some(h), Some(t)) = (e.heading_within_3sigma, e.tilt_within_3sigma) {
+                ch += h;
+                ct += t;
+                nc += 1.0;
+            }
         }
         if n > 0.0 {
             m.total_deg /= n;
             m.heading_deg /= n;
             m.inclination_deg /= n;
+        }
+        if nc > 0.0 {
+            m.heading_within_3sigma = Some(ch / nc);
+            m.tilt_within_3sigma = Some(ct / nc);
         }
         m
     }
@@ -63,6 +81,16 @@ impl Errors {
 
 /// The benchmark's RMSEs of estimates (sensor → ENU, one per sample) against a trial.
 pub fn evaluate(trial: &Trial, estimates: &[UnitQuaternion<f64>]) -> Result<Errors, BenchError> {
+    evaluate_with_sigma(trial, estimates, &[])
+}
+
+/// As [`evaluate`], and with one `(σ_tilt, σ_heading)` (rad) per sample in `sigma` (empty: no
+/// covariance) the share of scored samples inside 3 σ.
+pub fn evaluate_with_sigma(
+    trial: &Trial,
+    estimates: &[UnitQuaternion<f64>],
+    sigma: &[Option<Vector2<f64>>],
+) -> Result<Errors, BenchError> {
     if estimates.len() != trial.samples.len() {
         return Err(BenchError::Length {
             trial: trial.name.clone(),
@@ -71,7 +99,13 @@ pub fn evaluate(trial: &Trial, estimates: &[UnitQuaternion<f64>]) -> Result<Erro
         });
     }
     let (mut st, mut sh, mut si, mut n) = (0.0, 0.0, 0.0, 0usize);
-    for ((q, r), &mv) in estimates.iter().zip(&trial.q_ref).zip(&trial.movement) {
+    let (mut ch, mut ct, mut nc) = (0usize, 0usize, 0usize);
+    for (k, ((q, r), &mv)) in estimates
+        .iter()
+        .zip(&trial.q_ref)
+        .zip(&trial.movement)
+        .enumerate()
+    {
         let Some(r) = r else { continue };
         if !mv {
             continue;
@@ -84,7 +118,13 @@ pub fn evaluate(trial: &Trial, estimates: &[UnitQuaternion<f64>]) -> Result<Erro
         sh += h * h;
         si += i * i;
         n += 1;
+        if let Some(Some(sg)) = sigma.get(k) {
+            nc += 1;
+            ch += usize::from(h <= 3.0 * sg.y);
+            ct += usize::from(i <= 3.0 * sg.x);
+        }
     }
+    let share = |c: usize| (nc > 0).then(|| c as f64 / nc as f64);
     let rmse = |s: f64| {
         if n == 0 {
             f64::NAN
@@ -96,6 +136,8 @@ pub fn evaluate(trial: &Trial, estimates: &[UnitQuaternion<f64>]) -> Result<Erro
         total_deg: rmse(st),
         heading_deg: rmse(sh),
         inclination_deg: rmse(si),
+        heading_within_3sigma: share(ch),
+        tilt_within_3sigma: share(ct),
     })
 }
 
@@ -158,6 +200,11 @@ pub struct Report {
     pub groups: Vec<GroupResult>,
     /// Mean over all trials.
     pub mean: Errors,
+    /// The trial with the largest total error.
+    pub worst_trial: String,
+    /// Its total error over the median trial's (how much worse the worst motion is than a
+    /// typical one).
+    pub worst_over_median: f64,
 }
 
 impl Report {
@@ -179,8 +226,20 @@ impl Report {
             }
         }
         let mean = Errors::mean(trials.iter().map(|t| &t.errors));
+        let mut totals: Vec<f64> = trials.iter().map(|t| t.errors.total_deg).collect();
+        totals.sort_by(f64::total_cmp);
+        let median = match totals.len() {
+            0 => f64::NAN,
+            n if n % 2 == 1 => totals[n / 2],
+            n => 0.5 * (totals[n / 2 - 1] + totals[n / 2]),
+        };
+        let worst = trials
+            .iter()
+            .max_by(|a, b| a.errors.total_deg.total_cmp(&b.errors.total_deg));
         Self {
             estimator: estimator.to_string(),
+            worst_trial: worst.map(|t| t.trial.clone()).unwrap_or_default(),
+            worst_over_median: worst.map_or(f64::NAN, |t| t.errors.total_deg / median),
             trials,
             groups,
             mean,
@@ -190,17 +249,31 @@ impl Report {
     /// A Markdown table: one row per trial, then per group, then the mean.
     pub fn to_table(&self) -> String {
         let mut s = String::new();
+        let sig = self.mean.heading_within_3sigma.is_some();
         let _ = writeln!(
             s,
-            "{}: RMSE ° total / heading / inclination\n\n| trial | total | heading | inclination |\n|---|---|---|---|",
-            self.estimator
+            "{}: RMSE ° total / heading / inclination{}\n\n| trial | total | heading | inclination |{}\n|---|---|---|---|{}",
+            self.estimator,
+            if sig {
+                "; share of samples within 3 σ (heading, tilt)"
+            } else {
+                ""
+            },
+            if sig { " ≤3σ heading | ≤3σ tilt |" } else { "" },
+            if sig { "---|---|" } else { "" },
         );
         let row = |s: &mut String, name: &str, e: &Errors| {
-            let _ = writeln!(
+            let _ = write!(
                 s,
                 "| {name} | {:.2} | {:.2} | {:.2} |",
                 e.total_deg, e.heading_deg, e.inclination_deg
             );
+            if let (Some(h), Some(t)) = (e.heading_within_3sigma, e.tilt_within_3sigma) {
+                let _ = write!(s, " {:.1} % | {:.1} % |", 100.0 * h, 100.0 * t);
+            } else if sig {
+                let _ = write!(s, " – | – |");
+            }
+            let _ = writeln!(s);
         };
         for t in &self.trials {
             row(&mut s, &t.trial, &t.errors);
@@ -213,17 +286,36 @@ impl Report {
             );
         }
         row(&mut s, "**mean**", &self.mean);
+        let _ = writeln!(
+            s,
+            "\nworst trial: {} ({:.2}°, {:.1}× the median trial)",
+            self.worst_trial,
+            self.trials
+                .iter()
+                .find(|t| t.trial == self.worst_trial)
+                .map_or(f64::NAN, |t| t.errors.total_deg),
+            self.worst_over_median
+        );
         s
     }
 
-    /// CSV: `estimator,kind,name,total_deg,heading_deg,inclination_deg`.
+    /// CSV: `estimator,kind,name,total_deg,heading_deg,inclination_deg,heading_within_3sigma,
+    /// tilt_within_3sigma` (the last two empty for filters without a covariance).
     pub fn to_csv(&self) -> String {
-        let mut s = String::from("estimator,kind,name,total_deg,heading_deg,inclination_deg\n");
+        let mut s = String::from(
+            "estimator,kind,name,total_deg,heading_deg,inclination_deg,heading_within_3sigma,tilt_within_3sigma\n",
+        );
+        let share = |x: Option<f64>| x.map_or(String::new(), |v| format!("{v:.4}"));
         let mut row = |kind: &str, name: &str, e: &Errors| {
             let _ = writeln!(
                 s,
-                "{},{kind},{name},{:.4},{:.4},{:.4}",
-                self.estimator, e.total_deg, e.heading_deg, e.inclination_deg
+                "{},{kind},{name},{:.4},{:.4},{:.4},{},{}",
+                self.estimator,
+                e.total_deg,
+                e.heading_deg,
+                e.inclination_deg,
+                share(e.heading_within_3sigma),
+                share(e.tilt_within_3sigma)
             );
         };
         for t in &self.trials {
@@ -261,6 +353,23 @@ pub fn run_folder(
         });
     }
     Ok(Report::new(estimator, results))
+}
+
+/// Runs a causal filter over a trial and returns its attitudes converted to ENU and, per
+/// sample, its `(σ_tilt, σ_heading)` (rad) where it reports them.
+pub fn run_filter_with_sigma(
+    filter: &mut dyn OrientationFilter<f64>,
+    trial: &Trial,
+) -> (Vec<UnitQuaternion<f64>>, Vec<Option<Vector2<f64>>>) {
+    filter.reset();
+    trial
+        .samples
+        .iter()
+        .map(|s| {
+            let e = filter.update(s);
+            (EarthFrame::Enu.convert(e.frame, &e.q), e.sigma_tilt_heading)
+        })
+        .unzip()
 }
 
 /// Runs a causal filter over a trial and returns its attitudes converted to ENU.
@@ -328,6 +437,7 @@ mod tests {
                     total_deg: 1.0,
                     heading_deg: 2.0,
                     inclination_deg: 3.0,
+                    ..Default::default()
                 },
             },
             TrialResult {
@@ -337,6 +447,8 @@ mod tests {
                     total_deg: 3.0,
                     heading_deg: 4.0,
                     inclination_deg: 5.0,
+                    heading_within_3sigma: Some(0.5),
+                    tilt_within_3sigma: Some(1.0),
                 },
             },
         ];
@@ -344,5 +456,13 @@ mod tests {
         assert_eq!(r.groups.len(), 1);
         assert_relative_eq!(r.mean.total_deg, 2.0);
         assert!(r.to_csv().contains("mean,all,2.0000"));
+        // Consistency is averaged over the trials that report it.
+        assert_eq!(r.mean.heading_within_3sigma, Some(0.5));
+        assert_eq!(r.worst_trial, "b");
+        assert_relative_eq!(r.worst_over_median, 1.5);
+        let t = r.to_table();
+        assert!(t.contains("| b | 3.00 | 4.00 | 5.00 | 50.0 % | 100.0 % |"), "{t}");
+        assert!(t.contains("| a | 1.00 | 2.00 | 3.00 | – | – |"), "{t}");
+        assert!(t.contains("worst trial: b (3.00°, 1.5× the median trial)"), "{t}");
     }
 }

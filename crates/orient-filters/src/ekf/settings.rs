@@ -189,7 +189,11 @@ pub struct EkfSettings {
     pub gap_rate_sigma_dps: f64,
     /// 1-σ of roll and pitch right after the accelerometer initialisation, °. Default 3.
     pub init_tilt_sigma_deg: f64,
-    /// 1-σ of heading right after the magnetometer initialisation, °. Default 10.
+    /// 1-σ of heading right after the magnetometer initialisation, °. One unverified field
+    /// sample indoors can be off by tens of degrees (a start next to a magnet or steel), so the
+    /// first heading is held loosely until later samples agree. Default 30 (was 10: a log cut
+    /// to start inside BROAD's stationary-magnet disturbance scored 8.8° with 10 and 7.1° with
+    /// 30; full trials change by less than 0.002°).
     pub init_heading_sigma_deg: f64,
     /// 1-σ of the inclination error the filter cannot observe, added to the reported tilt
     /// covariance (not to the one its gains use), °: an accelerometer offset of `b` tilts the
@@ -259,7 +263,7 @@ impl Default for EkfSettings {
             max_dt_s: 0.1,
             gap_rate_sigma_dps: 30.0,
             init_tilt_sigma_deg: 3.0,
-            init_heading_sigma_deg: 10.0,
+            init_heading_sigma_deg: 30.0,
             tilt_sigma_floor_deg: 1.0,
             heading_sigma_floor_deg: 2.0,
             settle_gain: 4.0,
