@@ -6,8 +6,92 @@ use std::fs::{File, OpenOptions};
 use std::io::{self, Write};
 use std::path::{Path, PathBuf};
 use std::sync::atomic::{AtomicU64, Ordering};
+use std::sync::{Mutex, MutexGuard};
 
 static COUNTER: AtomicU64 = AtomicU64::new(0);
+
+/// The temporary files of this process not yet committed or dropped, for
+/// [`discard_temporaries`].
+static LIVE: Mutex<Vec<PathBuf>> = Mutex::new(Vec::new());
+
+fn live() -> MutexGuard<'static, Vec<PathBuf>> {
+    LIVE.lock().unwrap_or_else(|e| e.into_inner())
+}
+
+/// Removes every temporary file of this process (for a signal handler that is about to end
+/// the process: SIGINT, SIGTERM). The returned guard keeps any other thread from creating a
+/// new one until it is dropped, so end the process while holding it.
+pub fn discard_temporaries() -> TemporariesDiscarded {
+    let mut g = live();
+    for p in g.drain(..) {
+        let _ = std::fs::remove_file(p);
+    }
+    TemporariesDiscarded(g)
+}
+
+/// See [`discard_temporaries`].
+pub struct TemporariesDiscarded(#[allow(dead_code)] MutexGuard<'static, Vec<PathBuf>>);
+
+impl std::fmt::Debug for TemporariesDiscarded {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.write_str("TemporariesDiscarded")
+    }
+}
+
+/// The process id in a temporary file name `.<name>.<pid>.<n>.tmp`.
+fn temporary_pid(file_name: &str) -> Option<u32> {
+    let rest = file_name.strip_prefix('.')?.strip_suffix(".tmp")?;
+    let mut parts = rest.rsplitn(3, '.');
+    let n = parts.next()?;
+    let pid = parts.next()?;
+    let name = parts.next()?;
+    let digits = |s: &str| !s.is_empty() && s.bytes().all(|b| b.is_ascii_digit());
+    (!name.is_empty() && digits(n) && digits(pid))
+        .then(|| pid.parse().ok())
+        .flatten()
+}
+
+/// Whether process `pid` runs (or may: when in doubt, yes).
+#[cfg(unix)]
+fn process_alive(pid: u32) -> bool {
+    let Ok(pid) = libc::pid_t::try_from(pid) else {
+        return true;
+    };
+    if pid <= 0 {
+        return true;
+    }
+    // SAFETY: signal 0 only checks whether the process exists; nothing is sent.
+    let r = unsafe { libc::kill(pid, 0) };
+    r == 0 || std::io::Error::last_os_error().raw_os_error() != Some(libc::ESRCH)
+}
+
+#[cfg(not(unix))]
+fn process_alive(_pid: u32) -> bool {
+    true
+}
+
+/// Removes the temporary files (`.<name>.<pid>.<n>.tmp`, regular files) that processes no
+/// longer running left in `dir` (killed with SIGKILL, a power cut). Returns how many.
+pub fn remove_stale_temporaries(dir: &Path) -> usize {
+    let Ok(entries) = std::fs::read_dir(dir) else {
+        return 0;
+    };
+    let me = std::process::id();
+    let mut removed = 0;
+    for e in entries.flatten() {
+        let name = e.file_name();
+        let Some(pid) = name.to_str().and_then(temporary_pid) else {
+            continue;
+        };
+        if pid == me || process_alive(pid) {
+            continue;
+        }
+        if e.file_type().is_ok_and(|t| t.is_file()) && std::fs::remove_file(e.path()).is_ok() {
+            removed += 1;
+        }
+    }
+    removed
+}
 
 /// A file being written; [`AtomicFile::commit`] makes it appear at its target path. Dropped
 /// without `commit`, the temporary file is removed and the target is untouched.
@@ -60,8 +144,11 @@ impl AtomicFile {
             Some(d) if !d.as_os_str().is_empty() => d.to_path_buf(),
             _ => PathBuf::from("."),
         };
+        remove_stale_temporaries(&dir);
         let n = COUNTER.fetch_add(1, Ordering::Relaxed);
         let tmp = dir.join(format!(".{name}.{}.{n}.tmp", std::process::id()));
+        // Registered while it is created: a signal handler's `discard_temporaries` sees it.
+        let mut registry = live();
         let file = OpenOptions::new()
             .write(true)
             .create_new(true)
@@ -72,6 +159,8 @@ impl AtomicFile {
                     format!("create temporary file {}: {e}", tmp.display()),
                 )
             })?;
+        registry.push(tmp.clone());
+        drop(registry);
         Ok(Self {
             target,
             tmp: Some(tmp),
@@ -95,9 +184,16 @@ impl AtomicFile {
             // A stream target (see `create`): nothing to rename.
             return Ok(());
         };
-        file.sync_all()?;
+        if let Err(e) = file.sync_all() {
+            self.tmp = Some(tmp);
+            return Err(e);
+        }
         drop(file);
-        if let Err(e) = std::fs::rename(&tmp, &self.target) {
+        let mut registry = live();
+        registry.retain(|p| p != &tmp);
+        let renamed = std::fs::rename(&tmp, &self.target);
+        drop(registry);
+        if let Err(e) = renamed {
             let _ = std::fs::remove_file(&tmp);
             return Err(io::Error::new(
                 e.kind(),
@@ -131,6 +227,8 @@ impl Drop for AtomicFile {
     fn drop(&mut self) {
         self.file = None;
         if let Some(tmp) = self.tmp.take() {
+            let mut registry = live();
+            registry.retain(|p| p != &tmp);
             let _ = std::fs::remove_file(tmp);
         }
     }
@@ -156,6 +254,45 @@ mod tests {
         // No temporary files left behind.
         assert_eq!(std::fs::read_dir(dir.path()).unwrap().count(), 1);
         assert!(AtomicFile::create(dir.path().join("missing/x")).is_err());
+    }
+
+    #[test]
+    fn temporary_names() {
+        assert_eq!(temporary_pid(".out.csv.1234.0.tmp"), Some(1234));
+        assert_eq!(temporary_pid(".a.b.c.99.17.tmp"), Some(99));
+        for not in [
+            "out.csv.1234.0.tmp",
+            ".out.csv.x.0.tmp",
+            "..1.2.tmp",
+            ".out.csv.tmp",
+        ] {
+            assert_eq!(temporary_pid(not), None, "{not}");
+        }
+    }
+
+    /// A temporary file of a process that no longer runs goes at the next `create` into its
+    /// folder; one of a live process (this one's parent) and other files stay.
+    #[cfg(unix)]
+    #[test]
+    fn stale_temporaries_of_dead_processes_are_removed() {
+        let dir = tempfile::tempdir().unwrap();
+        let mut child = std::process::Command::new("true").spawn().unwrap();
+        let dead = child.id();
+        child.wait().unwrap();
+        let stale = dir.path().join(format!(".log.csv.{dead}.3.tmp"));
+        let parent = dir.path().join(format!(
+            ".log.csv.{}.0.tmp",
+            std::os::unix::process::parent_id()
+        ));
+        let other = dir.path().join("notes.txt");
+        for p in [&stale, &parent, &other] {
+            std::fs::write(p, "x").unwrap();
+        }
+        let mut f = AtomicFile::create(dir.path().join("out.csv")).unwrap();
+        f.write_all(b"new").unwrap();
+        f.commit().unwrap();
+        assert!(!stale.exists());
+        assert!(parent.exists() && other.exists());
     }
 
     #[cfg(unix)]

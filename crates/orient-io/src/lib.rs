@@ -14,3 +14,4 @@
 pub mod atomic;
 pub mod calfile;
 pub mod log;
+pub mod num;

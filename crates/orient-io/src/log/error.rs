@@ -3,6 +3,7 @@
 //! Every message names the file, and where it concerns a row, the 1-based line number (the
 //! header is line 1 unless a preamble precedes it) and the column as spelled in the file.
 
+use crate::num::Compact;
 use std::path::PathBuf;
 
 /// What went wrong reading or writing a CSV log.
@@ -28,6 +29,32 @@ pub enum LogError {
         line: u64,
         /// The CSV parser's description.
         message: String,
+    },
+    /// A line is longer than the reader accepts ([`super::reader::MAX_LINE_BYTES`]).
+    #[error(
+        "{path} line {line}: the line is longer than {limit} bytes: not a log row (a binary file, or a missing line end?)"
+    )]
+    LineTooLong {
+        /// The file.
+        path: PathBuf,
+        /// 1-based line number.
+        line: u64,
+        /// The limit, bytes.
+        limit: usize,
+    },
+    /// A field is not UTF-8 text.
+    #[error(
+        "{path} line {line}, column {column}: not UTF-8 (invalid byte at byte {byte} of the field); save the file as UTF-8 or ASCII"
+    )]
+    NotUtf8 {
+        /// The file.
+        path: PathBuf,
+        /// 1-based line number.
+        line: u64,
+        /// The column: its header name in backquotes, or its 1-based number.
+        column: String,
+        /// 1-based position of the first invalid byte within the field.
+        byte: usize,
     },
     /// The file has no header line.
     #[error("{path}: the file is empty (no header line)")]
@@ -141,7 +168,9 @@ pub enum LogError {
     },
     /// Time does not increase strictly from one row to the next.
     #[error(
-        "{path} line {line}, column `{column}`: time {t_s} s does not increase (previous row: {prev_s} s)"
+        "{path} line {line}, column `{column}`: time {} s does not increase (previous row: {} s)",
+        Compact(*.t_s),
+        Compact(*.prev_s)
     )]
     NonIncreasingTime {
         /// The file.
@@ -169,7 +198,8 @@ pub enum LogError {
     },
     /// The reference quaternion has (near) zero norm.
     #[error(
-        "{path} line {line}, columns `{column}`: reference quaternion has norm {norm}, cannot normalise"
+        "{path} line {line}, columns `{column}`: reference quaternion has norm {}, cannot normalise",
+        Compact(*.norm)
     )]
     BadQuaternion {
         /// The file.
@@ -210,6 +240,8 @@ impl LogError {
         match self {
             Io { .. } | Empty { .. } | BadOption { .. } => None,
             Csv { line, .. }
+            | LineTooLong { line, .. }
+            | NotUtf8 { line, .. }
             | MissingColumn { line, .. }
             | DuplicateColumn { line, .. }
             | InconsistentUnits { line, .. }

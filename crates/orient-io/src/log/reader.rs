@@ -109,11 +109,7 @@ impl LogReader {
             let mut buf = Vec::new();
             let n = input
                 .read_until(b'\n', &mut buf)
-                .map_err(|source| LogError::Io {
-                    path: path.clone(),
-                    action: "read".into(),
-                    source,
-                })?;
+                .map_err(|source| read_error(&path, source))?;
             if n == 0 {
                 break;
             }
@@ -155,7 +151,7 @@ impl LogReader {
         let mut head = StringRecord::new();
         let got = csv
             .read_record(&mut head)
-            .map_err(|e| csv_error(&path, e, offset))?;
+            .map_err(|e| csv_error(&path, e, offset, &[]))?;
         if !got {
             return Err(LogError::Empty { path });
         }
@@ -172,31 +168,59 @@ impl LogReader {
             })
             .collect();
         let columns = resolve(&path, offset + 1, header, opts, preamble_rate(&preamble))?;
-        let rate_hz = opts.rate_hz.or_else(|| {
-            if columns.idx.time.is_none() {
-                preamble_rate(&preamble)
-            } else {
-                None
-            }
-        });
-        let nominal = if columns.idx.time.is_some() {
-            rate_hz.map(|r| 1.0 / r)
-        } else {
-            None
-        };
-        Ok(Self {
+        let mut reader = Self {
             scale: Scales::of(&columns.units),
             columns: Arc::new(columns),
             path,
             csv,
             preamble,
             offset,
-            rate_hz,
+            rate_hz: None,
             rows: 0,
             prev_t: None,
-            gaps: GapDetector::new(opts.gap_factor, nominal),
+            gaps: GapDetector::new(opts.gap_factor, None),
             done: false,
-        })
+        };
+        reader.set_rate(opts);
+        Ok(reader)
+    }
+
+    /// The rate and gap detector of `opts` for the resolved columns.
+    fn set_rate(&mut self, opts: &ReadOptions) {
+        let has_time = self.columns.idx.time.is_some();
+        self.rate_hz = opts
+            .rate_hz
+            .or_else(|| (!has_time).then(|| preamble_rate(&self.preamble)).flatten());
+        let nominal = if has_time {
+            self.rate_hz.map(|r| 1.0 / r)
+        } else {
+            None
+        };
+        self.gaps = GapDetector::new(opts.gap_factor, nominal);
+    }
+
+    /// Interprets the header again with other options (units, column map, required sensors,
+    /// rate), before any row is read: a caller that needs to see the header to choose its
+    /// options (e.g. the units a calibration file implies) reads the input once, which a pipe
+    /// or FIFO requires.
+    pub fn reconfigure(&mut self, opts: &ReadOptions) -> Result<(), LogError> {
+        if self.rows > 0 {
+            return Err(LogError::BadOption {
+                path: self.path.clone(),
+                message: "the options cannot change after rows were read".into(),
+            });
+        }
+        let columns = resolve(
+            &self.path,
+            self.offset + 1,
+            self.columns.header.clone(),
+            opts,
+            preamble_rate(&self.preamble),
+        )?;
+        self.scale = Scales::of(&columns.units);
+        self.columns = Arc::new(columns);
+        self.set_rate(opts);
+        Ok(())
     }
 
     /// The file name given to [`Self::open`] / [`Self::from_reader`].
@@ -266,7 +290,7 @@ impl LogReader {
         let got = self
             .csv
             .read_record(&mut fields)
-            .map_err(|e| csv_error(&self.path, e, self.offset))?;
+            .map_err(|e| csv_error(&self.path, e, self.offset, &self.columns.header))?;
         if !got {
             return Ok(None);
         }
@@ -343,7 +367,9 @@ impl LogReader {
                     [Some(w), Some(x), Some(y), Some(z)] => {
                         let q = Quaternion::new(w, x, y, z);
                         let n = q.norm();
-                        if n.is_nan() || n <= 1e-9 {
+                        // (An infinite norm: its squares overflow, the normalised
+                        // quaternion would be NaN.)
+                        if !n.is_finite() || n <= 1e-9 {
                             return Err(LogError::BadQuaternion {
                                 path: self.path.clone(),
                                 line,
@@ -500,13 +526,42 @@ impl FieldParser<'_> {
 /// does not end with one. Every CSV row is then terminated by exactly one LF, so the reader's
 /// position after a row is the start of the next line, and line numbers are exact for LF,
 /// CRLF and CR files alike. (A CR inside a quoted field becomes an LF, too.)
+///
+/// It also caps the length of a line at [`MAX_LINE_BYTES`]: a longer one is an error naming
+/// its line ([`LineTooLong`] inside an [`std::io::Error`]) instead of a buffer that grows
+/// with it.
 struct LineEnds<R> {
     inner: R,
     /// The last byte emitted was a CR turned into LF: drop an LF that follows it.
     after_cr: bool,
     last: u8,
     done: bool,
+    /// The 1-based line being emitted and the bytes emitted of it so far.
+    line: u64,
+    line_bytes: usize,
 }
+
+/// The longest line the reader accepts, bytes (a row of an IMU log is some 100-300 bytes).
+pub const MAX_LINE_BYTES: usize = 1 << 20;
+
+/// The payload of the I/O error [`LineEnds`] returns for a line longer than
+/// [`MAX_LINE_BYTES`].
+#[derive(Debug)]
+struct LineTooLong {
+    line: u64,
+}
+
+impl std::fmt::Display for LineTooLong {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        write!(
+            f,
+            "line {} is longer than {MAX_LINE_BYTES} bytes",
+            self.line
+        )
+    }
+}
+
+impl std::error::Error for LineTooLong {}
 
 impl<R: Read> LineEnds<R> {
     fn new(inner: R) -> Self {
@@ -515,7 +570,29 @@ impl<R: Read> LineEnds<R> {
             after_cr: false,
             last: b'\n',
             done: false,
+            line: 1,
+            line_bytes: 0,
         }
+    }
+
+    /// Counts the emitted bytes `out` into the line lengths; an error past the cap.
+    fn count(&mut self, out: &[u8]) -> std::io::Result<()> {
+        for &b in out {
+            if b == b'\n' {
+                self.line += 1;
+                self.line_bytes = 0;
+            } else {
+                self.line_bytes += 1;
+                if self.line_bytes > MAX_LINE_BYTES {
+                    self.done = true;
+                    return Err(std::io::Error::new(
+                        std::io::ErrorKind::InvalidData,
+                        LineTooLong { line: self.line },
+                    ));
+                }
+            }
+        }
+        Ok(())
     }
 }
 
@@ -558,6 +635,7 @@ impl<R: Read> Read for LineEnds<R> {
             }
             if w > 0 {
                 self.last = buf[w - 1];
+                self.count(&buf[..w])?;
                 return Ok(w);
             }
         }
@@ -589,14 +667,44 @@ fn preamble_rate(preamble: &[String]) -> Option<f64> {
     })
 }
 
-fn csv_error(path: &Path, e: csv::Error, offset: u64) -> LogError {
+/// A read error: a line past [`MAX_LINE_BYTES`] becomes [`LogError::LineTooLong`].
+fn read_error(path: &Path, source: std::io::Error) -> LogError {
+    if let Some(l) = source
+        .get_ref()
+        .and_then(|e| e.downcast_ref::<LineTooLong>())
+    {
+        return LogError::LineTooLong {
+            path: path.to_path_buf(),
+            line: l.line,
+            limit: MAX_LINE_BYTES,
+        };
+    }
+    LogError::Io {
+        path: path.to_path_buf(),
+        action: "read".into(),
+        source,
+    }
+}
+
+/// A CSV-layer error with its line (and for text that is not UTF-8, its column, named by
+/// `header` where known).
+fn csv_error(path: &Path, e: csv::Error, offset: u64, header: &[String]) -> LogError {
     let line = e.position().map_or(0, |p| p.line() + offset);
     match e.into_kind() {
-        csv::ErrorKind::Io(source) => LogError::Io {
-            path: path.to_path_buf(),
-            action: "read".into(),
-            source,
-        },
+        csv::ErrorKind::Io(source) => read_error(path, source),
+        csv::ErrorKind::Utf8 { pos, err } => {
+            let line = pos.map_or(line, |p| p.line() + offset);
+            let field = err.field();
+            LogError::NotUtf8 {
+                path: path.to_path_buf(),
+                line,
+                column: match header.get(field) {
+                    Some(h) => format!("`{h}`"),
+                    None => format!("{}", field + 1),
+                },
+                byte: err.valid_up_to() + 1,
+            }
+        }
         kind => LogError::Csv {
             path: path.to_path_buf(),
             line,
