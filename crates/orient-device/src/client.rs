@@ -123,6 +123,9 @@ impl<D: Device, P: Read + Write> Client<D, P> {
             {
                 Ok(())
             }
+            Err(e) if is_hang_up(&e) => {
+                Err(DeviceError::Disconnected(format!("reading the port ({e})")))
+            }
             Err(e) => Err(DeviceError::io("reading the port", e)),
         }
     }
@@ -275,6 +278,22 @@ impl<D: Device, P: Read + Write> Client<D, P> {
             },
         )
     }
+}
+
+/// Whether a read error means the other end is gone: a Linux pty whose master closed and a
+/// USB-serial adapter that was unplugged report EIO (or EPIPE, ENXIO, ENODEV), not a
+/// zero-length read.
+fn is_hang_up(e: &std::io::Error) -> bool {
+    matches!(
+        e.kind(),
+        ErrorKind::BrokenPipe
+            | ErrorKind::ConnectionReset
+            | ErrorKind::ConnectionAborted
+            | ErrorKind::NotConnected
+            | ErrorKind::UnexpectedEof
+    ) || e
+        .raw_os_error()
+        .is_some_and(|c| [libc::EIO, libc::EPIPE, libc::ENXIO, libc::ENODEV].contains(&c))
 }
 
 fn encode_batch_read_or_single(

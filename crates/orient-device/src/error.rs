@@ -51,7 +51,7 @@ pub enum DeviceError {
         what: String,
     },
     /// The port closed.
-    #[error("the port closed (end of file) while {0}")]
+    #[error("the port closed (end of file or hang-up) while {0}")]
     Disconnected(String),
     /// A request could not be encoded.
     #[error("cannot encode request: {0}")]
