@@ -4,9 +4,12 @@
 //! Hamilton, sensor-to-earth; Euler angles yaw-pitch-roll Z-Y-X (CH Robotics AN-1005); earth
 //! frame NED unless `--frame enu`; SI units after calibration (rad/s, m/s², µT).
 
+#[macro_use]
+mod report;
 mod cmd;
 mod filters;
 mod progress;
+mod signals;
 
 use clap::{Parser, Subcommand};
 use std::process::ExitCode;
@@ -59,6 +62,7 @@ fn main() -> ExitCode {
     unsafe {
         libc::signal(libc::SIGPIPE, libc::SIG_DFL);
     }
+    signals::install();
     let cli = Cli::parse();
     let result = match cli.command {
         Command::Demo(a) => cmd::demo::run(a),

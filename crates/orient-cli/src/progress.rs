@@ -53,15 +53,25 @@ impl RowProgress {
             self.bar.set_position(self.rows * self.bytes_per_row);
         }
     }
+    /// A bar over the input file `path` (for a stream, whose size is unknown, a bar that
+    /// counts nothing useful: it stays hidden off a terminal anyway).
+    pub fn for_input(path: &Path, what: &str) -> Self {
+        Self::new(for_file(path, what), estimate_row_bytes(path))
+    }
     /// Done.
     pub fn finish(self) {
         self.bar.finish_and_clear();
     }
 }
 
-/// Mean size of a line in the first 64 KiB of a file (at least 1).
+/// Mean size of a line in the first 64 KiB of a regular file (at least 1). Anything else (a
+/// pipe, a FIFO, `/dev/stdin`) is never opened here: a second reader would take rows from the
+/// command's own reader; its estimate is 1.
 pub fn estimate_row_bytes(path: &Path) -> u64 {
     use std::io::Read;
+    if !std::fs::metadata(path).is_ok_and(|m| m.is_file()) {
+        return 1;
+    }
     let mut buf = vec![0u8; 65536];
     let n = std::fs::File::open(path)
         .and_then(|mut f| f.read(&mut buf))

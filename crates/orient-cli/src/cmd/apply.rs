@@ -33,23 +33,24 @@ pub struct Args {
 
 /// Runs `orient apply`.
 pub fn run(a: Args) -> Result<()> {
+    super::paths::check(
+        &[Some(("input log", &a.input)), Some(("calibration", &a.cal))],
+        &[Some(("output", &a.output))],
+    )?;
     let cal = CalFile::load(&a.cal)?;
     let model = cal
         .to_model()
         .with_context(|| format!("calibration file {}", a.cal.display()))?;
     // The calibration says what raw units it expects; explicit --units win over it.
-    let ro = super::common::read_options_with_cal(&a.input, &a.input_opts, &cal, &a.cal)?;
-    let mut reader = a.input_opts.open_log(&a.input, &ro)?;
+    let ro = a.input_opts.read_options()?;
+    let mut reader = super::common::open_log_with_cal(&a.input, &a.input_opts, ro, &cal, &a.cal)?;
     let opts = WriteOptions::like(reader.columns());
     let mut writer = LogWriter::create(&a.output, &opts)?;
-    let mut prog = progress::RowProgress::new(
-        progress::for_file(&a.input, "apply"),
-        progress::estimate_row_bytes(&a.input),
-    );
+    let mut prog = progress::RowProgress::for_input(&a.input, "apply");
     let mut n = 0u64;
     for rec in reader.by_ref() {
         let mut rec = rec?;
-        rec.sample = model.correct(&rec.sample);
+        rec.sample = super::common::correct_checked(&model, &rec, &a.input, &a.cal)?;
         writer.write(&rec, &[])?;
         n += 1;
         prog.tick();

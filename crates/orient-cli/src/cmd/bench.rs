@@ -140,6 +140,16 @@ fn broad_run(a: BroadArgs) -> Result<()> {
         bail!("{}: no trial CSV files", a.dir.display());
     }
     let est = estimators(&a)?;
+    // Every output is checked before the benchmark runs (a bad path would lose its results).
+    let inputs: Vec<_> = files.iter().map(|f| Some(("trial", f.as_path()))).collect();
+    super::paths::check(
+        &inputs,
+        &[
+            a.json.as_deref().map(|p| ("--json", p)),
+            a.csv.as_deref().map(|p| ("--csv", p)),
+            a.plot.as_deref().map(|p| ("--plot", p)),
+        ],
+    )?;
     let mut results: Vec<Vec<broad::TrialResult>> = est.iter().map(|_| Vec::new()).collect();
     let mut plot_traces = Vec::new();
     let mut plot_trial = None;
@@ -180,13 +190,16 @@ fn broad_run(a: BroadArgs) -> Result<()> {
         .map(|(e, r)| Report::new(&e.label, r))
         .collect();
     for r in &reports {
-        println!("{}", r.to_table());
+        say!("{}", r.to_table());
     }
-    println!("| estimator | total | heading | inclination |\n|---|---|---|---|");
+    say!("| estimator | total | heading | inclination |\n|---|---|---|---|");
     for r in &reports {
-        println!(
+        say!(
             "| {} | {:.2} | {:.2} | {:.2} |",
-            r.estimator, r.mean.total_deg, r.mean.heading_deg, r.mean.inclination_deg
+            r.estimator,
+            r.mean.total_deg,
+            r.mean.heading_deg,
+            r.mean.inclination_deg
         );
     }
     if let Some(p) = &a.json {

@@ -62,8 +62,28 @@ impl InputOpts {
     }
 }
 
-/// Prints the time gaps a reader found (never hidden), at most a few in full.
+/// Prints the time gaps a reader found (never hidden), at most a few in full, and warns when
+/// the time stamps give an implausible rate (below 1 Hz or above 100 kHz: a time column in
+/// milliseconds or microseconds read as seconds, or the reverse).
 pub fn report_gaps(reader: &orient_io::log::LogReader) {
+    use orient_io::num::Compact;
+    if let (Some(t), Some(dt)) = (reader.columns().time.as_ref(), reader.nominal_dt())
+        && dt > 0.0
+        && !(1.0..=1e5).contains(&(1.0 / dt))
+    {
+        let hint = if dt > 1.0 {
+            "if it is in milliseconds, name it t_ms or pass --units t=ms"
+        } else {
+            "if it is in seconds, name it t_s or pass --units t=s"
+        };
+        eprintln!(
+            "warning: {}: the median step of the time column `{t}` is {} s, a rate of {} Hz: \
+             check its unit ({hint})",
+            reader.path().display(),
+            Compact(dt),
+            Compact(1.0 / dt)
+        );
+    }
     let n = reader.gap_count();
     if n == 0 {
         return;
@@ -83,24 +103,24 @@ pub fn report_gaps(reader: &orient_io::log::LogReader) {
     }
 }
 
-/// Reader options for a raw log read with a calibration file: the calibration's raw units
-/// fill in what `--units` leaves open, but a unit the log's header states explicitly (a
-/// suffix such as `_rad_s` or `_counts`) that disagrees with the calibration is an error: a
-/// log in m/s² corrected by a calibration made for counts is garbage.
-pub fn read_options_with_cal(
+/// Opens a raw log to be read with a calibration file, once (a pipe or FIFO cannot be read
+/// twice): `ro` are the flags' options; the calibration's raw units fill in what `--units`
+/// leaves open, but a unit the log's header states explicitly (a suffix such as `_rad_s` or
+/// `_counts`) that disagrees with the calibration is an error: a log in m/s² corrected by a
+/// calibration made for counts is garbage.
+pub fn open_log_with_cal(
     input: &std::path::Path,
     opts: &InputOpts,
+    mut ro: ReadOptions,
     cal: &orient_io::calfile::CalFile,
     cal_path: &std::path::Path,
-) -> Result<ReadOptions> {
+) -> Result<orient_io::log::LogReader> {
     use orient_io::log::units::ColumnUnit;
-    let mut ro = opts.read_options()?;
     let raw = cal.raw_units();
     // The header's own units (user overrides applied, calibration not yet).
-    let probe = orient_io::log::LogReader::open(input, &ro.clone().sensors_optional())?;
-    let cols = probe.columns().clone();
-    let header_units = probe.units();
-    drop(probe);
+    let mut reader = opts.open_log(input, &ro.clone().sensors_optional())?;
+    let cols = reader.columns().clone();
+    let header_units = reader.units();
     /// Fills `over` with the calibration's unit, refusing one that contradicts a unit the
     /// header states (its first column ends in a unit suffix, or the unit is not the default).
     fn merge<U: ColumnUnit + Default + PartialEq + Copy + std::fmt::Display>(
@@ -159,5 +179,58 @@ pub fn read_options_with_cal(
         input,
         cal_path,
     )?;
-    Ok(ro)
+    reader.reconfigure(&ro)?;
+    Ok(reader)
+}
+
+/// The calibration applied to one record, refused at the first non-finite result (a
+/// sensitivity that reaches zero at the row's temperature, a subnormal one, a g-sensitivity
+/// so large that the product overflows): the error names the file, the line and the terms
+/// to check, instead of rows of `inf`/`NaN` or a filter that rejects every sample.
+pub fn correct_checked(
+    model: &orient_core::models::ImuModel<f64>,
+    rec: &orient_io::log::Record,
+    input: &std::path::Path,
+    cal_path: &std::path::Path,
+) -> Result<orient_core::ImuSample<f64>> {
+    use orient_io::num::Compact;
+    let s = model.correct(&rec.sample);
+    let bad = |v: &orient_core::Vector3<f64>| v.iter().any(|x| !x.is_finite());
+    let raw = &rec.sample;
+    let which = if raw.acc.iter().all(|x| x.is_finite()) && bad(&s.acc) {
+        Some(("accelerometer", s.acc, "accelerometer sensitivity and bias"))
+    } else if raw.gyr.iter().all(|x| x.is_finite()) && bad(&s.gyr) {
+        Some((
+            "gyro",
+            s.gyr,
+            "gyroscope sensitivity, bias and g_sensitivity",
+        ))
+    } else {
+        match (raw.mag, s.mag) {
+            (Some(_), Some(m)) if bad(&m) => Some((
+                "magnetometer",
+                m,
+                "magnetometer sensitivity, bias, hard and soft iron",
+            )),
+            _ => None,
+        }
+    };
+    if let Some((sensor, v, terms)) = which {
+        let temp = match raw.temp_c {
+            Some(t) => format!("at {} °C", Compact(t)),
+            None => "at the polynomials' reference temperature (no temp_c)".into(),
+        };
+        anyhow::bail!(
+            "{} line {}: the calibration {} turns the {sensor} sample into ({}, {}, {}) {temp}: \
+             check its {terms} (a sensitivity of zero or near it at this temperature, or a \
+             term so large the result overflows)",
+            input.display(),
+            rec.line,
+            cal_path.display(),
+            Compact(v.x),
+            Compact(v.y),
+            Compact(v.z)
+        );
+    }
+    Ok(s)
 }

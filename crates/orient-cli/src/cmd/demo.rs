@@ -50,22 +50,26 @@ pub fn run(a: Args) -> Result<()> {
         (Some(f), Some(l)) => l.sample.t_s - f.sample.t_s,
         _ => anyhow::bail!("{}: no data rows", input.display()),
     };
-    println!(
+    say!(
         "orient demo: {} ({} rows, {:.1} s)",
         input.display(),
         records.len(),
         span
     );
     if a.input.is_none() {
-        println!(
+        say!(
             "data: BROAD trial 01 (Laidig et al., Data 6(7), 2021, CC BY 4.0); reference sensor-to-ENU\n"
         );
     } else {
-        println!("reference read as sensor-to-ENU (the BROAD layout)\n");
+        say!("reference read as sensor-to-ENU (the BROAD layout)\n");
     }
-    println!(
+    say!(
         "{:<16} {:>9} {:>10} {:>13} {:>12}",
-        "filter (9D)", "total °", "heading °", "inclination °", "ns/sample*"
+        "filter (9D)",
+        "total °",
+        "heading °",
+        "inclination °",
+        "ns/sample*"
     );
     if let Some(dir) = a.output.parent().filter(|d| !d.as_os_str().is_empty()) {
         std::fs::create_dir_all(dir).with_context(|| format!("cannot create {}", dir.display()))?;
@@ -100,7 +104,7 @@ pub fn run(a: Args) -> Result<()> {
             w.finish()?;
         }
         let [t, h, i] = score.rmse_deg().unwrap_or([f64::NAN; 3]);
-        println!("{name:<16} {t:>9.2} {h:>10.2} {i:>13.2} {ns:>12.0}");
+        say!("{name:<16} {t:>9.2} {h:>10.2} {i:>13.2} {ns:>12.0}");
     }
     // The project's full pipeline on the same log: the magnetometer's delay behind the gyro
     // estimated from the log itself (no reference used), then the EKF and its smoother.
@@ -120,7 +124,7 @@ pub fn run(a: Args) -> Result<()> {
             let mut ekf = orient_filters::ekf::Ekf::<f64>::new(choice.ekf_settings()?);
             let forward: Vec<_> = samples.iter().map(|x| ekf.update(x)).collect();
             let smoothed = orient_filters::smoother::smooth(choice.smoother_settings()?, &samples);
-            println!(
+            say!(
                 "\nwith the magnetometer delay estimated from this log ({:.1} ± {:.1} ms, \
                  `orient calibrate timing`):",
                 d.delay_s * 1e3,
@@ -132,15 +136,15 @@ pub fn run(a: Args) -> Result<()> {
                     score.add(e, r.ref_q.as_ref(), r.movement, EarthFrame::Enu);
                 }
                 let [t, h, i] = score.rmse_deg().unwrap_or([f64::NAN; 3]);
-                println!("{name:<16} {t:>9.2} {h:>10.2} {i:>13.2}");
+                say!("{name:<16} {t:>9.2} {h:>10.2} {i:>13.2}");
             }
-            println!(
+            say!(
                 "(on this excerpt the magnetometer's heading is off by ≈ 3° while the sensor \
                  moves, and the smoother follows it;\n over the 14 BROAD trials the smoother is \
                  the more accurate: see crates/orient-bench/results)"
             );
         }
-        Err(e) => println!("\n(magnetometer delay not estimated: {e})"),
+        Err(e) => say!("\n(magnetometer delay not estimated: {e})"),
     }
     let moving: Vec<f64> = records
         .iter()
@@ -148,14 +152,14 @@ pub fn run(a: Args) -> Result<()> {
         .map(|r| r.sample.t_s)
         .collect();
     if let (Some(a0), Some(a1)) = (moving.first(), moving.last()) {
-        println!(
+        say!(
             "\nRMSE over the movement phase ({a0:.1}–{a1:.1} s); the full benchmark is `orient bench broad DIR`."
         );
     }
-    println!(
+    say!(
         "* wall time of this one short run, cold caches included; `cargo bench -p orient-bench` measures the cost."
     );
-    println!(
+    say!(
         "ekf output (t_s, qw..qz sensor-to-ENU, Euler, 1-sigma, bias, flags): {}",
         a.output.display()
     );

@@ -344,7 +344,7 @@ impl RowSink {
         }
         let path = self.out.path().to_path_buf();
         self.out.finish()?;
-        println!(
+        say!(
             "{what} -> {}: {} rows ({} with the device's attitude, frame {})",
             path.display(),
             self.rows,
@@ -359,7 +359,7 @@ impl RowSink {
         }
         if let Some(name) = filter_name {
             if self.compared > 0 {
-                println!(
+                say!(
                     "{name} vs device attitude over {} rows: RMS {:.2}°, max {:.2}°, last {:.2}°",
                     self.compared,
                     (self.diff_sq_sum / self.compared as f64).sqrt(),
@@ -367,7 +367,7 @@ impl RowSink {
                     self.last_diff.unwrap_or(0.0)
                 );
             } else {
-                println!("{name}: the device sent no attitude to compare with");
+                say!("{name}: the device sent no attitude to compare with");
             }
         }
         Ok(())
@@ -375,7 +375,7 @@ impl RowSink {
 }
 
 fn print_summary(s: &CaptureSummary) {
-    println!(
+    say!(
         "packets decoded: {} (data {}, command complete {}, command failed {}, error reports {}, unknown registers {})",
         s.packets_decoded,
         s.data_packets,
@@ -384,11 +384,11 @@ fn print_summary(s: &CaptureSummary) {
         s.error_replies,
         s.unknown_packets
     );
-    println!("samples: {}", s.samples);
-    println!("bytes received: {}", s.bytes_total);
-    println!("bytes skipped: {}", s.bytes_skipped);
-    println!("checksum failures: {}", s.checksum_failures);
-    println!("malformed headers: {}", s.malformed_headers);
+    say!("samples: {}", s.samples);
+    say!("bytes received: {}", s.bytes_total);
+    say!("bytes skipped: {}", s.bytes_skipped);
+    say!("checksum failures: {}", s.checksum_failures);
+    say!("malformed headers: {}", s.malformed_headers);
 }
 
 // ---------------------------------------------------------------------------------------------
@@ -436,6 +436,10 @@ fn decode(a: DecodeArgs) -> Result<()> {
     let device = parse_device(&a.device)?;
     let frame = parse_frame(&a.frame)?;
     let cfg = sample_config(a.raw, a.mag_field_ut)?;
+    super::paths::check(
+        &[Some(("capture", &a.capture))],
+        &[Some(("output", &a.output))],
+    )?;
     let bytes = std::fs::read(&a.capture)
         .with_context(|| format!("cannot read the capture {}", a.capture.display()))?;
     let dec: CaptureDecode = decode_capture_as(device, &bytes, &cfg);
@@ -529,7 +533,9 @@ fuse_qw..fuse_qz, fuse_yaw_deg/fuse_pitch_deg/fuse_roll_deg next to the device's
 the summary gives the RMS angle between the two. --frame sets the earth frame of both.
 
 Stops after --duration, --packets or --samples, when the port closes, or when stdin ends \
-(Enter on a terminal). Ctrl-C abandons the output file.
+(Enter on a terminal), or on Ctrl-C (SIGINT) or SIGTERM; in every case the rows received are \
+written and the summary says how the recording ended (a port that closes or is unplugged, \
+reported by Linux as EIO, ends it too). A second Ctrl-C abandons the output file.
 
 Note: the UM7's processed magnetometer is unit-norm (mag_*_norm); --mag-field-ut writes µT.";
 
@@ -579,7 +585,11 @@ pub struct ReadArgs {
 enum Stop {
     Limit,
     User,
-    Disconnected,
+    Signal(&'static str),
+    Disconnected(String),
+    /// A read error or the idle timeout after samples arrived: the rows are kept, the
+    /// command fails.
+    Failed(anyhow::Error),
 }
 
 fn read(a: ReadArgs) -> Result<()> {
@@ -614,7 +624,10 @@ fn read(a: ReadArgs) -> Result<()> {
         samples: a.samples,
         idle,
     };
+    super::paths::check(&[], &[Some(("output", &a.output))])?;
     let mut sink = RowSink::create(&a.output, &cfg, frame, filter)?;
+    // Ctrl-C and SIGTERM end the recording like Enter: the rows so far are kept.
+    crate::signals::stop_gracefully();
     let (summary, stop) = match device {
         DeviceKind::Um7 => stream::<Um7>(&a.port, &cfg, &limits, &mut sink)?,
         DeviceKind::Um6 => stream::<Um6>(&a.port, &cfg, &limits, &mut sink)?,
@@ -622,6 +635,9 @@ fn read(a: ReadArgs) -> Result<()> {
     };
     if sink.received == 0 {
         print_summary(&summary);
+        if let Stop::Failed(e) = stop {
+            return Err(e);
+        }
         bail!(
             "no sample from {} ({} packets decoded); does it broadcast {} data (see `orient device set-rates`)?",
             a.port.port,
@@ -630,16 +646,24 @@ fn read(a: ReadArgs) -> Result<()> {
         );
     }
     let rows = sink.received;
+    let output = a.output.display();
     sink.finish(&a.port.port, a.fuse.as_deref())?;
     print_summary(&summary);
     match stop {
-        Stop::Limit | Stop::User => Ok(()),
-        Stop::Disconnected => bail!(
-            "the port {} closed after {} packets ({rows} rows were written)",
-            a.port.port,
+        Stop::Limit | Stop::User => {}
+        Stop::Signal(sig) => say!("stopped: {sig}; {rows} rows kept in {output}"),
+        Stop::Disconnected(why) => eprintln!(
+            "note: {why} after {} packets (device unplugged or switched off?): the recording \
+             ends there; {rows} rows kept in {output}",
             summary.packets_decoded
         ),
+        Stop::Failed(e) => {
+            return Err(e.context(format!(
+                "the recording ended early; the {rows} rows received are in {output}"
+            )));
+        }
     }
+    Ok(())
 }
 
 struct Limits {
@@ -674,6 +698,9 @@ fn stream<D: ProtocolDevice>(
         if user_stop.load(Ordering::SeqCst) {
             break Stop::User;
         }
+        if let Some(sig) = crate::signals::stop_requested() {
+            break Stop::Signal(sig);
+        }
         if lim.duration.is_some_and(|d| start.elapsed() >= d)
             || lim.packets.is_some_and(|n| packets >= n)
             || lim.samples.is_some_and(|n| sink.received >= n)
@@ -697,20 +724,22 @@ fn stream<D: ProtocolDevice>(
             }
             Ok(None) => {
                 if last_packet.elapsed() >= lim.idle {
-                    bar.finish_and_clear();
-                    bail!(
+                    break Stop::Failed(anyhow::anyhow!(
                         "no packet from {} for {:.1} s ({} bytes received; is the device on, streaming and at {} baud?)",
                         port.port,
                         lim.idle.as_secs_f64(),
                         client.decoder_stats().bytes_in,
                         port.baud
-                    );
+                    ));
                 }
             }
-            Err(DeviceError::Disconnected(_)) => break Stop::Disconnected,
+            Err(DeviceError::Disconnected(why)) => {
+                break Stop::Disconnected(format!("the port {} closed ({why})", port.port));
+            }
             Err(e) => {
-                bar.finish_and_clear();
-                return Err(e).with_context(|| format!("reading {}", port.port));
+                break Stop::Failed(
+                    anyhow::Error::new(e).context(format!("reading {}", port.port)),
+                );
             }
         }
     };
@@ -880,7 +909,7 @@ fn send_command(a: &PortArgs, cmd: Um7Command) -> Result<()> {
     })?;
     match outcome {
         CommandOutcome::Completed => {
-            println!(
+            say!(
                 "{}: COMMAND_COMPLETE ({:.0} ms)",
                 cmd.name(),
                 started.elapsed().as_secs_f64() * 1e3
@@ -1069,14 +1098,14 @@ fn set_rates(a: SetRatesArgs) -> Result<()> {
     let rates = apply_rates(&a, before)?;
     c.set_broadcast_rates(&rates)
         .context("writing CREG_COM_RATES1-6")?;
-    println!("CREG_COM_RATES1-6: COMMAND_COMPLETE");
+    say!("CREG_COM_RATES1-6: COMMAND_COMPLETE");
     let after = c.read_config().context("reading the rates back")?.rates;
-    println!("before: {}", rates_text(&before));
-    println!("now:    {}", rates_text(&after));
+    say!("before: {}", rates_text(&before));
+    say!("now:    {}", rates_text(&after));
     if after != rates {
         bail!("the rates read back differ from the rates written");
     }
-    println!("(in RAM; `orient device flash-commit` keeps them after a power cycle)");
+    say!("(in RAM; `orient device flash-commit` keeps them after a power cycle)");
     Ok(())
 }
 
@@ -1210,9 +1239,9 @@ fn write_cal(a: WriteCalArgs) -> Result<()> {
         if back != words {
             bail!("{name}: the values read back differ from the values written");
         }
-        println!("{name}: COMMAND_COMPLETE, read back equal");
+        say!("{name}: COMMAND_COMPLETE, read back equal");
     }
-    println!("(in RAM; `orient device flash-commit` keeps them after a power cycle)");
+    say!("(in RAM; `orient device flash-commit` keeps them after a power cycle)");
     Ok(())
 }
 

@@ -249,7 +249,7 @@ impl Score {
 
     /// Prints the summary.
     pub fn print(&self, last: Option<&Estimate<f64>>, seconds: f64) {
-        println!(
+        say!(
             "rows fused: {} ({:.0} ns per row including I/O)",
             self.rows,
             1e9 * seconds / self.rows.max(1) as f64
@@ -264,7 +264,7 @@ impl Score {
         ];
         for (n, c) in names.iter().zip(self.flags) {
             if c > 0 {
-                println!(
+                say!(
                     "  {n}: {c} rows ({:.1} %)",
                     100.0 * c as f64 / self.rows.max(1) as f64
                 );
@@ -272,12 +272,12 @@ impl Score {
         }
         if let Some(e) = last {
             let [y, p, r] = Euler::from_quaternion(&e.q).to_degrees();
-            println!(
+            say!(
                 "final attitude ({}): yaw {y:.2}°, pitch {p:.2}°, roll {r:.2}°",
                 e.frame
             );
             if let Some(s) = e.sigma_rpy {
-                println!(
+                say!(
                     "  1-sigma: roll {:.2}°, pitch {:.2}°, yaw {:.2}°",
                     s.x.to_degrees(),
                     s.y.to_degrees(),
@@ -291,12 +291,12 @@ impl Score {
             } else {
                 "all rows with a reference"
             };
-            println!(
+            say!(
                 "error against the reference ({} {over}): total {t:.2}°, heading {h:.2}°, inclination {i:.2}° RMSE",
                 self.scored
             );
             if i > 90.0 {
-                println!(
+                say!(
                     "  (an inclination error above 90° means the reference is in another earth \
                      frame than the output: pass --ref-frame enu|ned|nwu; BROAD's is enu)"
                 );
@@ -311,30 +311,41 @@ pub fn open_input(
     opts: &InputOpts,
     cal: Option<&Path>,
 ) -> Result<(LogReader, Option<ImuModel<f64>>)> {
-    let mut ro = opts.read_options()?;
-    let model = match cal {
+    let ro = opts.read_options()?;
+    match cal {
         Some(p) => {
             let cal = CalFile::load(p)?;
-            ro = super::common::read_options_with_cal(input, opts, &cal, p)?;
-            Some(
-                cal.to_model()
-                    .with_context(|| format!("calibration file {}", p.display()))?,
-            )
+            let model = cal
+                .to_model()
+                .with_context(|| format!("calibration file {}", p.display()))?;
+            let reader = super::common::open_log_with_cal(input, opts, ro, &cal, p)?;
+            Ok((reader, Some(model)))
         }
-        None => None,
-    };
-    Ok((opts.open_log(input, &ro)?, model))
+        None => Ok((opts.open_log(input, &ro)?, None)),
+    }
 }
 
-/// Refuses a log whose sensor columns are raw counts when no calibration converts them.
-pub fn refuse_raw_units(reader: &LogReader, input: &Path) -> Result<()> {
+/// Refuses a log whose sensor columns are raw counts when no calibration converts them
+/// (without `use_mag`, the magnetometer's columns do not matter).
+pub fn refuse_raw_units(reader: &LogReader, input: &Path, use_mag: bool) -> Result<()> {
     use orient_io::log::units::ColumnUnit;
     let u = reader.units();
     let cols = reader.columns();
+    let mag = use_mag && cols.mag.is_some() && u.mag.is_raw();
+    if mag && u.mag == orient_io::log::MagUnit::Normalized && !(u.gyr.is_raw() || u.acc.is_raw()) {
+        bail!(
+            "{}: the magnetometer columns ({}) are unit-norm, without a field strength (the \
+             UM7's processed magnetometer, as `orient device decode` and `device read` write \
+             it): pass --no-mag to fuse without it, or write µT with `orient device decode \
+             --mag-field-ut UT` (the local field, e.g. 50)",
+            input.display(),
+            cols.mag.as_ref().map_or(String::new(), |m| m.join(", "))
+        );
+    }
     let raw: Vec<&str> = [
         (cols.gyr.is_some() && u.gyr.is_raw(), "gyro"),
         (cols.acc.is_some() && u.acc.is_raw(), "accelerometer"),
-        (cols.mag.is_some() && u.mag.is_raw(), "magnetometer"),
+        (mag, "magnetometer"),
     ]
     .into_iter()
     .filter_map(|(r, n)| r.then_some(n))
@@ -371,7 +382,10 @@ impl UnitCheck {
         }
     }
 
-    fn warn(mut self, input: &Path) {
+    fn warn(mut self, input: &Path, use_mag: bool) {
+        if !use_mag {
+            self.mag.clear();
+        }
         let median = |v: &mut Vec<f64>| {
             v.retain(|x| x.is_finite());
             v.sort_by(f64::total_cmp);
@@ -455,9 +469,16 @@ pub fn run(a: Args) -> Result<()> {
         bail!("--smooth works with the ekf filter only");
     }
     let mut filter = choice.build()?;
+    super::paths::check(
+        &[
+            Some(("input log", &a.input)),
+            a.cal.as_deref().map(|c| ("calibration", c)),
+        ],
+        &[Some(("output", &a.output))],
+    )?;
     let (mut reader, model) = open_input(&a.input, &a.input_opts, a.cal.as_deref())?;
     if model.is_none() {
-        refuse_raw_units(&reader, &a.input)?;
+        refuse_raw_units(&reader, &a.input, !a.no_mag)?;
     }
     let aid_frame = velocity_frame(&reader).filter(|_| !a.no_aid);
     if aid_frame.is_some() && a.filter != "ekf" {
@@ -480,13 +501,16 @@ pub fn run(a: Args) -> Result<()> {
     let mut fixes = 0usize;
     let mut units = UnitCheck::default();
     let mut out = EstimateWriter::create(&a.output, frame)?;
-    let mut prog = progress::RowProgress::new(
-        progress::for_file(&a.input, "fuse"),
-        progress::estimate_row_bytes(&a.input),
-    );
+    let mut prog = progress::RowProgress::for_input(&a.input, "fuse");
     let mut score = Score::default();
     let start = Instant::now();
-    let correct = |s: ImuSample<f64>| model.as_ref().map_or(s, |m| m.correct(&s));
+    let cal_path = a.cal.as_deref().unwrap_or(Path::new(""));
+    let correct = |rec: &orient_io::log::Record| -> Result<ImuSample<f64>> {
+        match model.as_ref() {
+            Some(m) => super::common::correct_checked(m, rec, &a.input, cal_path),
+            None => Ok(rec.sample),
+        }
+    };
     let mut last = None;
     if a.smooth {
         let mut smoother =
@@ -500,7 +524,7 @@ pub fn run(a: Args) -> Result<()> {
                 smoother.aid_velocity(rec.sample.t_s, v);
                 fixes += 1;
             }
-            let sample = correct(rec.sample);
+            let sample = correct(&rec)?;
             units.add(&sample);
             smoother.push(&sample);
             meta.push((rec.sample.t_s, rec.ref_q, rec.movement));
@@ -514,7 +538,7 @@ pub fn run(a: Args) -> Result<()> {
     } else {
         for rec in reader.by_ref() {
             let rec = rec?;
-            let sample = correct(rec.sample);
+            let sample = correct(&rec)?;
             units.add(&sample);
             let e = match aided_ekf.as_mut() {
                 Some(ekf) => {
@@ -540,15 +564,15 @@ pub fn run(a: Args) -> Result<()> {
     }
     out.finish()?;
     report_gaps(&reader);
-    units.warn(&a.input);
+    units.warn(&a.input, !a.no_mag);
     if let Some(f) = aid_frame {
-        println!(
+        say!(
             "external aid: {fixes} velocity fixes ({} columns {})",
             f,
             super::simulate::velocity_columns(f).join(", ")
         );
     }
-    println!(
+    say!(
         "{} -> {} ({}{}, frame {frame})",
         a.input.display(),
         a.output.display(),

@@ -7,4 +7,5 @@ pub mod common;
 pub mod demo;
 pub mod device;
 pub mod fuse;
+pub mod paths;
 pub mod simulate;

@@ -142,6 +142,14 @@ pub fn run(a: Args) -> Result<()> {
     let frame = cfg.earth.frame;
     let sim = Simulation::new(cfg)?;
     let out = a.output.as_ref().context("--output is required")?;
+    super::paths::check(
+        &[a.config.as_deref().map(|c| ("--config", c))],
+        &[
+            Some(("-o", out.as_path())),
+            a.truth.as_deref().map(|p| ("--truth", p)),
+            a.cal_out.as_deref().map(|p| ("--cal-out", p)),
+        ],
+    )?;
     let mut raw_opts = WriteOptions {
         temp: true,
         ref_q: true,

@@ -156,7 +156,7 @@ fn fmt_tau(tau: f64) -> String {
 }
 
 fn print_noise(rep: &Report, res: &[AxisResult], physical: bool, unit: &str, rate: f64) {
-    println!(
+    say!(
         "{} (τ from {:.3} s to {:.1} s):",
         rep.sensor,
         res[0].points[0].tau_s,
@@ -183,7 +183,7 @@ fn print_noise(rep: &Report, res: &[AxisResult], physical: bool, unit: &str, rat
                 opt(r.noise.rate_random_walk.map(|f| f.coefficient), 6)
             )
         };
-        println!("  {axis}: {line}");
+        say!("  {axis}: {line}");
     }
     let n: Vec<f64> = res
         .iter()
@@ -191,7 +191,18 @@ fn print_noise(rep: &Report, res: &[AxisResult], physical: bool, unit: &str, rat
         .collect();
     if !n.is_empty() {
         let mean = n.iter().sum::<f64>() / n.len() as f64;
-        println!(
+        if rep.setting == "gyro" && unit == "rad/s" {
+            // The EKF's setting is in °/s/√Hz: give the value and the line to pass.
+            let dps = mean.to_degrees();
+            say!(
+                "  filter settings: gyro noise density {dps:.3e} °/s/√Hz (mean of the axes; \
+                 {mean:.3e} rad/s/√Hz = {:.3e} °/s per sample at {rate:.1} Hz): \
+                 orient fuse … --set gyro_noise_dps_rt_hz={dps:.4e}",
+                dps * rate.sqrt()
+            );
+            return;
+        }
+        say!(
             "  filter settings: {} noise density {:.3e} {unit}/√Hz (mean of the axes) = {:.3e} {unit} per sample at {rate:.1} Hz",
             rep.setting,
             mean,
@@ -264,6 +275,16 @@ fn json_of(res: &[AxisResult], unit: &str) -> serde_json::Value {
 /// Runs `orient calibrate allan`.
 pub fn run(a: Args) -> Result<()> {
     super::recording::check_plot_paths([&a.plot])?;
+    crate::cmd::paths::check(
+        &[
+            Some(("input log", a.input.as_path())),
+            a.cal.as_deref().map(|p| ("calibration", p)),
+        ],
+        &[
+            a.plot.as_deref().map(|p| ("--plot", p)),
+            a.json.as_deref().map(|p| ("--json", p)),
+        ],
+    )?;
     let (gyro, accel) = match a.sensor.as_str() {
         "gyro" => (true, false),
         "accel" => (false, true),
@@ -274,43 +295,29 @@ pub fn run(a: Args) -> Result<()> {
         a.points_per_decade > 0,
         "--points-per-decade must be at least 1"
     );
-    let mut opts = a.input_opts.clone();
-    let cal = match &a.cal {
+    let needs = Needs {
+        acc: accel,
+        gyr: gyro,
+        temp: false,
+    };
+    let (mut rec, cal) = match &a.cal {
         Some(p) => {
             let f = orient_io::calfile::CalFile::load(p)
                 .with_context(|| format!("calibration {}", p.display()))?;
-            // A header unit that contradicts the calibration's raw unit is refused.
-            crate::cmd::common::read_options_with_cal(&a.input, &a.input_opts, &f, p)?;
-            if opts.units.is_none() {
-                // Read the log in the calibration's raw units unless told otherwise.
-                let u = f.raw_units();
-                let spec: Vec<String> = [
-                    u.gyr.map(|g| format!("gyr={g}")),
-                    u.acc.map(|a| format!("acc={a}")),
-                ]
-                .into_iter()
-                .flatten()
-                .collect();
-                if !spec.is_empty() {
-                    opts.units = Some(spec.join(","));
-                }
-            }
-            Some(
-                f.to_model()
-                    .with_context(|| format!("calibration {}", p.display()))?,
+            let model = f
+                .to_model()
+                .with_context(|| format!("calibration {}", p.display()))?;
+            // Read in the calibration's raw units unless --units says otherwise; a header
+            // unit that contradicts them is refused.
+            let ro = a.input_opts.read_options()?.sensors_optional();
+            let reader = crate::cmd::common::open_log_with_cal(&a.input, &a.input_opts, ro, &f, p)?;
+            (
+                Recording::from_reader(&a.input, reader, needs)?,
+                Some(model),
             )
         }
-        None => None,
+        None => (Recording::read(&a.input, &a.input_opts, needs)?, None),
     };
-    let mut rec = Recording::read(
-        &a.input,
-        &opts,
-        Needs {
-            acc: accel,
-            gyr: gyro,
-            temp: false,
-        },
-    )?;
     if let Some(m) = &cal {
         for i in 0..rec.len() {
             let t = rec.temp_c[i];
@@ -324,7 +331,7 @@ pub fn run(a: Args) -> Result<()> {
         rec.units.gyr = orient_io::log::GyrUnit::default();
     }
     let dur = rec.len() as f64 / rec.rate_hz;
-    println!(
+    say!(
         "{}: {} samples, {:.1} s at {:.2} Hz",
         rec.path.display(),
         rec.len(),
@@ -342,7 +349,7 @@ pub fn run(a: Args) -> Result<()> {
                 rec.path.display()
             );
         }
-        println!(
+        say!(
             "warning: the sensor moved or tilted near t = {t:.1} s: the Allan deviation assumes \
              rest; record it still (on a solid surface) or cut the log to the still part"
         );
@@ -407,7 +414,7 @@ pub fn run(a: Args) -> Result<()> {
         json.insert("accel".into(), json_of(&res, &unit));
     }
     if dur < 600.0 {
-        println!(
+        say!(
             "note: {dur:.0} s is short for noise identification: the bias instability needs hours \
              of rest to show; treat it as an upper bound"
         );

@@ -98,6 +98,13 @@ fn sections(path: &Path, rec: &Recording) -> Result<Vec<Range<usize>>> {
 
 /// Runs `orient calibrate ferraris`.
 pub fn run(a: Args) -> Result<()> {
+    a.out.check(
+        &[
+            Some(("input log", a.input.as_path())),
+            Some(("sections", a.sections.as_path())),
+        ],
+        &[],
+    )?;
     anyhow::ensure!(
         a.gravity.is_finite() && a.gravity > 0.0,
         "--gravity must be positive m/s², not {}",
@@ -139,7 +146,7 @@ pub fn run(a: Args) -> Result<()> {
     let gravity = if signs.iter().all(|&s| s > 0.0) {
         a.gravity
     } else if signs.iter().all(|&s| s < 0.0) {
-        println!("note: every p hold reads -g on its axis; using that convention");
+        say!("note: every p hold reads -g on its axis; using that convention");
         -a.gravity
     } else {
         bail!(
@@ -166,7 +173,7 @@ pub fn run(a: Args) -> Result<()> {
                 .map(|k| gyr_rot[k].iter().map(|w| w[k] - bias[k]).sum::<f64>())
                 .collect();
             if !(sums.iter().all(|&s| s > 0.0) || sums.iter().all(|&s| s < 0.0)) {
-                println!(
+                say!(
                     "warning: the turns have different senses (integrated rates {sums:?}); \
                      taking the sign of the x turn — give --turn-deg if that is wrong"
                 );
@@ -210,31 +217,31 @@ pub fn run(a: Args) -> Result<()> {
         super::recording::value_unit(rec.units.acc),
         super::recording::value_unit(rec.units.gyr),
     );
-    println!(
+    say!(
         "Ferraris calibration: {} samples at {:.2} Hz, turns of {:+.1}°",
         rec.len(),
         rec.rate_hz,
         turn_angle.to_degrees()
     );
-    println!(
+    say!(
         "  accelerometer K_a diag {} {au} per m/s²",
         fmt_vec(&cal.k_a.diagonal())
     );
-    println!("  accelerometer R_a {}", fmt_matrix(&cal.r_a));
-    println!("  accelerometer b_a {} {au}", fmt_vec(&cal.b_a));
-    println!(
+    say!("  accelerometer R_a {}", fmt_matrix(&cal.r_a));
+    say!("  accelerometer b_a {} {au}", fmt_vec(&cal.b_a));
+    say!(
         "  gyro K_g diag {} {gu} per rad/s",
         fmt_vec(&cal.k_g.diagonal())
     );
-    println!("  gyro R_g {}", fmt_matrix(&cal.r_g));
-    println!("  gyro b_g {} {gu}", fmt_vec(&cal.b_g));
-    println!("  gyro K_ga {} {gu} per m/s²", fmt_matrix(&cal.k_ga));
+    say!("  gyro R_g {}", fmt_matrix(&cal.r_g));
+    say!("  gyro b_g {} {gu}", fmt_vec(&cal.b_g));
+    say!("  gyro K_ga {} {gu} per m/s²", fmt_matrix(&cal.k_ga));
     let mg = 1000.0 / orient_core::STANDARD_GRAVITY;
     let worst = cal
         .static_norm_residual_m_s2
         .iter()
         .fold(0.0f64, |m, v| m.max(v.abs()));
-    println!(
+    say!(
         "  |a| - g of the calibrated holds, mg: {}",
         cal.static_norm_residual_m_s2
             .iter()
@@ -244,7 +251,7 @@ pub fn run(a: Args) -> Result<()> {
             .join(", ")
     );
     if worst * mg > 10.0 {
-        println!(
+        say!(
             "  warning: a hold is {:.1} mg off gravity: the sensor moved during it or the \
              section is wrong — re-check the ranges",
             worst * mg

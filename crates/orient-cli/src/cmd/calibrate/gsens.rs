@@ -41,6 +41,8 @@ pub struct Args {
 
 /// Runs `orient calibrate gsens`.
 pub fn run(a: Args) -> Result<()> {
+    a.out
+        .check(&[Some(("input log", a.input.as_path()))], &[])?;
     let rec = Recording::read(
         &a.input,
         &a.input_opts,
@@ -101,25 +103,25 @@ pub fn run(a: Args) -> Result<()> {
     })?;
     let gu = super::recording::value_unit(rec.units.gyr);
     if det.intervals.len() < 12 {
-        println!(
+        say!(
             "warning: only {} static poses: C_ag and the bias (12 terms) are barely \
              overdetermined; collect 12 or more poses spread over all orientations",
             det.intervals.len()
         );
     }
-    println!(
+    say!(
         "gyro g-sensitivity: {} static poses, {} samples at {:.2} Hz",
         det.intervals.len(),
         rec.len(),
         rec.rate_hz
     );
-    println!("  C_ag {} {gu} per m/s²", fmt_matrix(&fit.g_sensitivity));
+    say!("  C_ag {} {gu} per m/s²", fmt_matrix(&fit.g_sensitivity));
     if !rec.units.gyr.is_raw() {
         let k = orient_core::STANDARD_GRAVITY * 180.0 / std::f64::consts::PI;
-        println!("  C_ag {} °/s per g", fmt_matrix(&(fit.g_sensitivity * k)));
+        say!("  C_ag {} °/s per g", fmt_matrix(&(fit.g_sensitivity * k)));
     }
     let base_bias = model.gyro.intrinsic.bias().eval(None);
-    println!(
+    say!(
         "  g-free bias {} {gu} (base {})",
         fmt_vec(&(base_bias + fit.bias)),
         fmt_vec(&base_bias)

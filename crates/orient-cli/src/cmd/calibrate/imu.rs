@@ -86,7 +86,7 @@ pub struct Args {
 /// Prints the threshold search of the accelerometer stage.
 fn print_trials(res: &AccelLogCalibration) {
     let mg = 1000.0 / orient_core::STANDARD_GRAVITY;
-    println!(
+    say!(
         "threshold search (× the initial rest's variance: poses, distinct orientations, \
          per-pose residual σ̂): {}",
         res.trials
@@ -110,9 +110,9 @@ fn print_trials(res: &AccelLogCalibration) {
 /// Prints an accelerometer calibration.
 fn print_accel(c: &AccelCalibration, unit: &str) {
     let s = c.model.intrinsic.sensitivity().eval(None);
-    println!("  sensitivity {} {unit} per m/s²", fmt_vec(&s));
-    println!("  bias        {} {unit}", fmt_vec(&c.bias));
-    println!(
+    say!("  sensitivity {} {unit} per m/s²", fmt_vec(&s));
+    say!("  bias        {} {unit}", fmt_vec(&c.bias));
+    say!(
         "  misalignment α_yz {:+.4}°, α_zy {:+.4}°, α_zx {:+.4}°",
         c.misalignment_rad[0].to_degrees(),
         c.misalignment_rad[1].to_degrees(),
@@ -122,12 +122,12 @@ fn print_accel(c: &AccelCalibration, unit: &str) {
 
 /// Prints a gyro calibration.
 fn print_gyro(g: &GyroCalibration, bias: &Vector3<f64>, unit: &str) {
-    println!(
+    say!(
         "  sensitivity {} {unit} per rad/s",
         fmt_vec(&g.model.intrinsic.sensitivity().eval(None))
     );
-    println!("  bias        {} {unit}", fmt_vec(bias));
-    println!(
+    say!("  bias        {} {unit}", fmt_vec(bias));
+    say!(
         "  misalignment M_g {}",
         fmt_matrix(g.model.intrinsic.misalignment())
     );
@@ -136,6 +136,10 @@ fn print_gyro(g: &GyroCalibration, bias: &Vector3<f64>, unit: &str) {
 /// Runs `orient calibrate imu`.
 pub fn run(a: Args) -> Result<()> {
     super::recording::check_plot_paths([&a.plot])?;
+    a.out.check(
+        &[Some(("input log", a.input.as_path()))],
+        &[a.plot.as_deref().map(|p| ("--plot", p))],
+    )?;
     anyhow::ensure!(
         a.gravity.is_finite() && a.gravity > 0.0,
         "--gravity must be positive m/s², not {}",
@@ -170,7 +174,7 @@ pub fn run(a: Args) -> Result<()> {
             .with_context(|| format!("accelerometer calibration of {}", rec.path.display()))?;
         print_trials(&res);
         let c = &res.calibration;
-        println!(
+        say!(
             "accelerometer: {} static poses (threshold {}× the initial rest's variance), {} samples at {:.2} Hz",
             res.intervals.len(),
             res.threshold_multiple,
@@ -204,10 +208,10 @@ pub fn run(a: Args) -> Result<()> {
             })?;
         print_trials(&res.detection);
         for n in &res.notes {
-            println!("{n}");
+            say!("{n}");
         }
         let c = &res.accel_tedaldi;
-        println!(
+        say!(
             "accelerometer (Tedaldi, |a| = g): {} static poses (threshold {}× the initial rest's variance), {} samples at {:.2} Hz",
             res.intervals.len(),
             res.detection.threshold_multiple,
@@ -218,7 +222,7 @@ pub fn run(a: Args) -> Result<()> {
         print_report(&c.report, "|a| - g", mg);
         let gu = super::recording::value_unit(rec.units.gyr);
         let g = &res.gyro_tedaldi;
-        println!(
+        say!(
             "gyroscope (Tedaldi): bias from the first {:.1} s at rest, scale and misalignment from {} rotations",
             a.statics.init_rest,
             g.report.per_pose.len()
@@ -226,20 +230,20 @@ pub fn run(a: Args) -> Result<()> {
         print_gyro(g, &res.gyro_bias_rest, &gu);
         print_report(&g.report, "gravity direction after rotation", (1.0, "°"));
         if let Some(e) = &res.joint_error {
-            println!("warning: joint refinement failed, Tedaldi's results are kept: {e}");
+            say!("warning: joint refinement failed, Tedaldi's results are kept: {e}");
         }
         if let Some(j) = &res.joint {
             let sd = &j.std_dev;
-            println!(
+            say!(
                 "joint maximum likelihood (accelerometer means + gyro rotations): χ²/dof {:.3}, \
                  noise per sample: accelerometer {} {unit}, gyro {} {gu}",
                 j.chi2_per_dof,
                 fmt_vec(&j.accel_noise_raw),
                 fmt_vec(&j.gyro_noise_raw)
             );
-            println!("accelerometer (joint):");
+            say!("accelerometer (joint):");
             print_accel(&j.accel, &unit);
-            println!(
+            say!(
                 "  1σ: bias {} {unit}, scale {} ppm, misalignment ({:.4}, {:.4}, {:.4}) mrad",
                 fmt_vec(&sd.accel_bias),
                 fmt_vec(&(sd.accel_scale_rel * 1e6)),
@@ -248,15 +252,15 @@ pub fn run(a: Args) -> Result<()> {
                 sd.accel_misalignment_rad[2] * 1e3
             );
             print_report(&j.accel.report, "3-D gravity residual", mg);
-            println!("gyroscope (joint):");
+            say!("gyroscope (joint):");
             print_gyro(&j.gyro, &j.gyro_bias, &gu);
-            println!(
+            say!(
                 "  1σ: scale {} ppm, bias {} {gu}",
                 fmt_vec(&(sd.gyro_scale_rel * 1e6)),
                 fmt_vec(&sd.gyro_bias)
             );
             if !a.no_g_sensitivity {
-                println!(
+                say!(
                     "  C_ag {} {gu} per m/s² (1σ at most {:.3e})",
                     fmt_matrix(&j.gyro.model.g_sensitivity),
                     sd.g_sensitivity_max
@@ -265,7 +269,7 @@ pub fn run(a: Args) -> Result<()> {
             print_report(&j.gyro.report, "rotation residual", (1.0, "°"));
         }
         if res.joint.is_none() || a.no_g_sensitivity {
-            println!(
+            say!(
                 "  note: the gyro bias includes the gyro's g-sensitivity at the initial pose; \
                  `orient calibrate gsens` separates them"
             );

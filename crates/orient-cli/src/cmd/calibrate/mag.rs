@@ -101,6 +101,13 @@ fn kind(s: &str) -> Result<FitKind> {
 /// Runs `orient calibrate mag`.
 pub fn run(a: Args) -> Result<()> {
     super::recording::check_plot_paths([&a.plot, &a.coverage_plot])?;
+    a.out.check(
+        &[Some(("input log", a.input.as_path()))],
+        &[
+            a.plot.as_deref().map(|p| ("--plot", p)),
+            a.coverage_plot.as_deref().map(|p| ("--coverage-plot", p)),
+        ],
+    )?;
     let mut ro = a.input_opts.read_options()?;
     if !a.align {
         ro = ro.sensors_optional();
@@ -158,7 +165,7 @@ pub fn run(a: Args) -> Result<()> {
     };
     let fit = mag::fit(&mags, &opts)
         .with_context(|| format!("magnetometer calibration of {}", a.input.display()))?;
-    println!("{fit}");
+    say!("{fit}");
     let mut model = fit.model(IntrinsicModel::identity())?;
     if a.align {
         // Only still samples measure gravity: the accelerometer steady over ±0.1 s (within
@@ -184,7 +191,7 @@ pub fn run(a: Args) -> Result<()> {
         let al = mag::align_to_accel(&s_acc, &s_mag, &model, &AlignOptions::default())
             .context("magnetometer-to-accelerometer alignment")?;
         let r = al.rotation.scaled_axis();
-        println!(
+        say!(
             "alignment to the accelerometer: rotation {:.3}° about ({:.3}, {:.3}, {:.3}), dip {:.3}°, \
              RMS of g·m - cos(90°-dip) {:.2e} -> {:.2e} ({} samples)",
             r.norm().to_degrees(),
@@ -204,7 +211,7 @@ pub fn run(a: Args) -> Result<()> {
             None,
             &Um7ExportOptions::unit_norm_mag(fit.field_strength),
         )?;
-        println!("{}", mag::um7_listing(&regs));
+        say!("{}", mag::um7_listing(&regs));
     }
     if let Some(p) = &a.plot {
         let corrected: Vec<Vector3<f64>> = mags.iter().map(|b| model.correct(b, None)).collect();

@@ -18,6 +18,19 @@ pub struct CalOutput {
 }
 
 impl CalOutput {
+    /// Checks the paths before any work (see [`crate::cmd::paths::check`]): the calibration
+    /// file and the `plots` (each with its option name) against the `inputs`. (`--base` may be
+    /// the output: it is read before the output is written.)
+    pub fn check(
+        &self,
+        inputs: &[Option<crate::cmd::paths::Named>],
+        plots: &[Option<crate::cmd::paths::Named>],
+    ) -> Result<()> {
+        let mut outputs = vec![Some(("-o", self.output.as_path()))];
+        outputs.extend_from_slice(plots);
+        crate::cmd::paths::check(inputs, &outputs)
+    }
+
     /// The file to start from: `--base`, else the existing output, else an empty file.
     pub fn base_file(&self) -> Result<CalFile> {
         let p: &Path = self.base.as_deref().unwrap_or(&self.output);

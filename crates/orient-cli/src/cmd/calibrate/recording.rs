@@ -48,7 +48,15 @@ impl Recording {
     /// to provide and how to map them).
     pub fn read(path: &Path, opts: &InputOpts, needs: Needs) -> Result<Self> {
         let ro = opts.read_options()?.sensors_optional();
-        let mut reader = opts.open_log(path, &ro)?;
+        Self::from_reader(path, opts.open_log(path, &ro)?, needs)
+    }
+
+    /// Reads the rest of `reader` (opened on `path`), see [`Self::read`].
+    pub fn from_reader(
+        path: &Path,
+        mut reader: orient_io::log::LogReader,
+        needs: Needs,
+    ) -> Result<Self> {
         let cols = reader.columns().clone();
         let name = path.display();
         if needs.acc && cols.acc.is_none() {
@@ -71,8 +79,7 @@ impl Recording {
                  the data (map it with --columns temp_c=HEADER)"
             );
         }
-        let bar = progress::for_file(path, "reading");
-        let mut rows = progress::RowProgress::new(bar, progress::estimate_row_bytes(path));
+        let mut rows = progress::RowProgress::for_input(path, "reading");
         let (mut t_s, mut acc, mut gyr, mut temp_c) = (vec![], vec![], vec![], vec![]);
         for rec in reader.by_ref() {
             let rec = rec?;
@@ -199,7 +206,7 @@ pub fn moved_at(acc: &[Vector3<f64>], t_s: &[f64], rate_hz: f64) -> Option<f64> 
 /// parameters with their dilution of precision, and every warning.
 pub fn print_report(r: &orient_calib::QualityReport, what: &str, unit_scale: (f64, &str)) {
     let (k, unit) = unit_scale;
-    println!(
+    say!(
         "  {what}: RMS {} {unit}, max {} {unit} over {} poses; condition number {:.1}{}",
         fmt_num(r.rms_residual * k),
         fmt_num(r.max_residual * k),
@@ -212,9 +219,9 @@ pub fn print_report(r: &orient_calib::QualityReport, what: &str, unit_scale: (f6
         }
     );
     if !r.parameters.is_empty() {
-        println!("  parameter                       value          dilution  identifiable");
+        say!("  parameter                       value          dilution  identifiable");
         for p in &r.parameters {
-            println!(
+            say!(
                 "    {:28} {:+.6e}  {:8.2}  {}",
                 p.name,
                 p.value,
@@ -228,7 +235,7 @@ pub fn print_report(r: &orient_calib::QualityReport, what: &str, unit_scale: (f6
         }
     }
     for w in &r.warnings {
-        println!("  warning: {w}");
+        say!("  warning: {w}");
     }
 }
 

@@ -93,6 +93,10 @@ fn bin_by_temperature(
 /// Runs `orient calibrate thermal`.
 pub fn run(a: Args) -> Result<()> {
     super::recording::check_plot_paths([&a.plot])?;
+    a.out.check(
+        &[Some(("input log", a.input.as_path()))],
+        &[a.plot.as_deref().map(|p| ("--plot", p))],
+    )?;
     let gyro = match a.sensor.as_str() {
         "gyro" => true,
         "accel" => false,
@@ -204,7 +208,7 @@ pub fn run(a: Args) -> Result<()> {
         rec.units.acc.to_string()
     };
     let (t_min, t_max) = bias.x.range();
-    println!(
+    say!(
         "{} bias versus temperature: {} samples over {t_min:.2} … {t_max:.2} °C ({} bins), T_ref {:.2} °C",
         if gyro { "gyroscope" } else { "accelerometer" },
         rec.len(),
@@ -213,7 +217,7 @@ pub fn run(a: Args) -> Result<()> {
     );
     for (axis, f) in ["x", "y", "z"].iter().zip(&fits) {
         let c = f.poly.coeffs();
-        println!(
+        say!(
             "  {axis}: order {}{}, coefficients {:?} {unit}/°C^k, residual RMS {:.3e} {unit}, \
              change over the range {:+.3e} {unit}",
             f.order,
@@ -229,9 +233,11 @@ pub fn run(a: Args) -> Result<()> {
     }
     if gyro && rec.units.gyr.to_si() == 1.0 && !rec.units.gyr.is_raw() {
         let d = (bias.eval(Some(t_max)) - bias.eval(Some(t_min))).map(f64::to_degrees);
-        println!(
+        say!(
             "  in °/s: the bias changes by ({:+.4}, {:+.4}, {:+.4}) °/s over the range",
-            d.x, d.y, d.z
+            d.x,
+            d.y,
+            d.z
         );
     }
 

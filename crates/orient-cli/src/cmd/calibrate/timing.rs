@@ -68,8 +68,7 @@ pub fn run(a: Args) -> Result<()> {
              --units gyr=rad_s|deg_s if the values are physical)"
         );
     }
-    let bar = progress::for_file(&a.input, "reading");
-    let mut rows = progress::RowProgress::new(bar, progress::estimate_row_bytes(&a.input));
+    let mut rows = progress::RowProgress::for_input(&a.input, "reading");
     let (mut t_s, mut gyr, mut mag) = (Vec::new(), Vec::new(), Vec::<Option<Vector3<f64>>>::new());
     for rec in reader.by_ref() {
         let rec = rec?;
@@ -95,14 +94,14 @@ pub fn run(a: Args) -> Result<()> {
     } else {
         f64::NAN
     };
-    println!(
+    say!(
         "magnetometer delay behind the gyro: {:.2} ± {:.2} ms (1σ; {:.2} samples at {:.1} Hz)",
         e.delay_s * 1e3,
         e.sigma_s * 1e3,
         e.delay_s * rate,
         rate
     );
-    println!(
+    say!(
         "  field-constancy residual {:.2} % of the field at that delay, {:.2} % without \
          compensation ({} sample pairs {:.0} ms apart)",
         e.residual_rel * 100.0,
@@ -110,9 +109,19 @@ pub fn run(a: Args) -> Result<()> {
         e.pairs,
         a.horizon_ms
     );
-    println!(
-        "use it with: orient fuse {name} -o OUT.csv --set mag_delay_s={:.4}",
-        e.delay_s
-    );
+    if e.delay_s.abs() <= e.sigma_s {
+        // Within its own 1σ of zero: no evidence of a delay, nothing to change.
+        say!(
+            "the delay is consistent with zero (|{:.2} ms| ≤ 1σ {:.2} ms): no compensation \
+             needed, keep mag_delay_s at 0",
+            e.delay_s * 1e3,
+            e.sigma_s * 1e3
+        );
+    } else {
+        say!(
+            "use it with: orient fuse {name} -o OUT.csv --set mag_delay_s={:.4}",
+            e.delay_s
+        );
+    }
     Ok(())
 }
