@@ -268,6 +268,93 @@ fn read_logs_the_stream_and_counts_injected_faults() {
     assert!(corrupted > 0, "{err}");
 }
 
+/// Starts `orient device read --port PORT --duration 600 -o DIR/log.csv` and waits until its
+/// temporary output holds rows (a recording under way).
+// The child is returned to the caller, which waits for it (`wait_output`).
+#[allow(clippy::zombie_processes)]
+fn start_long_read(port: &str, dir: &Path) -> Child {
+    let mut child = Command::new(BIN)
+        .args(["device", "read", "--port", port, "--duration", "600", "-o"])
+        .arg(dir.join("log.csv"))
+        .stdin(Stdio::null())
+        .stdout(Stdio::piped())
+        .stderr(Stdio::piped())
+        .spawn()
+        .expect("spawn orient device read");
+    let end = Instant::now() + Duration::from_secs(60);
+    loop {
+        let growing = std::fs::read_dir(dir).unwrap().flatten().any(|e| {
+            e.file_name().to_string_lossy().ends_with(".tmp")
+                && e.metadata().is_ok_and(|m| m.len() > 0)
+        });
+        if growing {
+            return child;
+        }
+        if Instant::now() > end {
+            let _ = child.kill();
+            let _ = child.wait();
+            panic!("device read wrote nothing within 60 s");
+        }
+        std::thread::sleep(Duration::from_millis(20));
+    }
+}
+
+/// Waits (at most 30 s) for `child` to end.
+fn wait_output(mut child: Child) -> Output {
+    let end = Instant::now() + Duration::from_secs(30);
+    while child.try_wait().expect("wait").is_none() {
+        if Instant::now() > end {
+            let _ = child.kill();
+            panic!("orient device read did not end");
+        }
+        std::thread::sleep(Duration::from_millis(10));
+    }
+    child.wait_with_output().expect("output")
+}
+
+/// The port closing mid-recording (the emulator stops: Linux reports EIO on the pty, as for an
+/// unplugged USB adapter) ends the recording with every row kept.
+#[test]
+fn read_keeps_the_rows_when_the_port_closes() {
+    let emu = Emulator::start(&[]);
+    let dir = tmp();
+    let child = start_long_read(&emu.path, dir.path());
+    emu.finish();
+    let out = wait_output(child);
+    let text = ok(&out);
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert!(err.contains("closed") && err.contains("rows kept"), "{err}");
+    let (header, rows) = read_csv(&dir.path().join("log.csv"));
+    assert!(!rows.is_empty());
+    assert_eq!(rows.len() as u64, count(&text, "samples"));
+    check_device_log(&header, &rows, &["dev"]);
+}
+
+/// Ctrl-C (SIGINT) or SIGTERM stops the recording cleanly, with every row kept.
+#[test]
+fn read_keeps_the_rows_on_sigint_and_sigterm() {
+    for signal in ["-INT", "-TERM"] {
+        let emu = Emulator::start(&[]);
+        let dir = tmp();
+        let child = start_long_read(&emu.path, dir.path());
+        let st = Command::new("kill")
+            .args([signal, &child.id().to_string()])
+            .status()
+            .unwrap();
+        assert!(st.success());
+        let out = wait_output(child);
+        let text = ok(&out);
+        assert!(
+            text.contains(&format!("stopped: SIG{}", &signal[1..])),
+            "{text}"
+        );
+        let (header, rows) = read_csv(&dir.path().join("log.csv"));
+        assert!(!rows.is_empty());
+        check_device_log(&header, &rows, &["dev"]);
+        emu.finish();
+    }
+}
+
 #[test]
 fn read_with_fuse_logs_both_attitudes() {
     let emu = Emulator::start(&["--fast", "--scenario", "rotations"]);
