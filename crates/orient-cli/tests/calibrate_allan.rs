@@ -42,6 +42,16 @@ fn allan_identifies_the_simulated_noise() {
     );
     assert!(out.contains("°/√h") && out.contains("µg/√Hz"), "{out}");
     assert!(out.contains("filter settings"), "{out}");
+    // The EKF setting in the unit `--set` takes (°/s/√Hz), with the line to pass.
+    let key = "--set gyro_noise_dps_rt_hz=";
+    let at = out.find(key).unwrap_or_else(|| panic!("{out}"));
+    let v: f64 = out[at + key.len()..]
+        .split_whitespace()
+        .next()
+        .unwrap()
+        .parse()
+        .unwrap();
+    assert!((v / 0.01 - 1.0).abs() < 0.1, "{v} °/s/√Hz\n{out}");
     assert!(!out.contains("moved"), "{out}");
     assert_png(&d.join("adev.png"));
     assert_png(&d.join("adev-accel.png"));

@@ -73,3 +73,32 @@ fn refuses_logs_that_cannot_tell_the_timing() {
     assert!(!out.ok);
     assert!(out.stderr.contains("--max-delay-ms must be a positive"));
 }
+
+/// A simulated log has no magnetometer delay: the estimate lies within its 1σ of zero, and the
+/// command says so instead of suggesting a tiny `mag_delay_s`.
+#[test]
+fn a_delay_within_its_sigma_of_zero_suggests_no_change() {
+    let dir = tempfile::tempdir().unwrap();
+    let d = dir.path();
+    let sim = run(
+        &[
+            "simulate",
+            "--scenario",
+            "random",
+            "-o",
+            "r.csv",
+            "--cal-out",
+            "true.toml",
+        ],
+        d,
+    );
+    assert!(sim.ok, "{}", sim.stderr);
+    let out = run(&["calibrate", "timing", "r.csv", "--cal", "true.toml"], d);
+    assert!(out.ok, "{}{}", out.stdout, out.stderr);
+    assert!(
+        out.stdout.contains("consistent with zero"),
+        "{}",
+        out.stdout
+    );
+    assert!(!out.stdout.contains("--set mag_delay_s"), "{}", out.stdout);
+}

@@ -439,3 +439,34 @@ fn error_messages_print_compact_numbers() {
     assert!(err.contains("1e299") && err.contains("1e300"), "{err}");
     assert!(err.len() < 400, "{err}");
 }
+
+#[test]
+fn the_bench_plot_legend_gives_the_table_rms() {
+    let dir = tempfile::tempdir().unwrap();
+    let d = dir.path();
+    let excerpt_dir = Path::new(EXCERPT).parent().unwrap().to_str().unwrap();
+    let out = orient(&["bench", "broad", excerpt_dir, "--plot", "p.svg"], d);
+    let stdout = ok(&out);
+    // The summary table: `| ekf 9D | total | heading | inclination |`.
+    let row = stdout
+        .lines()
+        .rev()
+        .find(|l| l.starts_with("| ekf 9D |"))
+        .unwrap_or_else(|| panic!("{stdout}"));
+    let table: Vec<f64> = row
+        .split('|')
+        .filter_map(|c| c.trim().parse().ok())
+        .collect();
+    let svg = std::fs::read_to_string(d.join("p.svg")).unwrap();
+    let legend: Vec<f64> = svg
+        .match_indices("ekf 9D (RMS ")
+        .map(|(i, m)| {
+            let rest = &svg[i + m.len()..];
+            rest[..rest.find('°').unwrap()].parse().unwrap()
+        })
+        .collect();
+    assert_eq!(legend.len(), 3, "{legend:?}");
+    for (l, t) in legend.iter().zip(&table) {
+        assert!((l - t).abs() <= 0.006, "legend {legend:?}, table {table:?}");
+    }
+}

@@ -26,6 +26,10 @@ pub struct ErrorTrace {
     pub heading_deg: Vec<f64>,
     /// Inclination error, degrees.
     pub inclination_deg: Vec<f64>,
+    /// The RMS errors (total, heading, inclination, degrees) the legend gives, when the caller
+    /// scores only some samples (BROAD: the movement phases); `None`: the RMS of all finite
+    /// values.
+    pub rms_deg: Option<[f64; 3]>,
 }
 
 /// Orientation error of one trial for several filters.
@@ -84,7 +88,7 @@ impl OrientationErrorPlot {
                         values.len()
                     )));
                 }
-                let name = match rms(values) {
+                let name = match tr.rms_deg.map(|r| r[k]).or_else(|| rms(values)) {
                     Some(r) => format!("{} (RMS {}°)", tr.filter, fmt_sig(r)),
                     None => tr.filter.clone(),
                 };

@@ -187,6 +187,7 @@ fn error_plot() -> OrientationErrorPlot {
             total_deg: total,
             heading_deg: head,
             inclination_deg: inc,
+            rms_deg: None,
         }
     };
     OrientationErrorPlot {

@@ -169,14 +169,14 @@ fn broad_run(a: BroadArgs) -> Result<()> {
             };
             let q = e.run(&input)?;
             let errors = broad::evaluate(&trial, &q)?;
+            if want_plot {
+                plot_traces.push(trace(&e.label, &trial, &q, &errors));
+            }
             results[k].push(broad::TrialResult {
                 group: broad::group_of(&trial.name).to_string(),
                 trial: trial.name.clone(),
                 errors,
             });
-            if want_plot {
-                plot_traces.push(trace(&e.label, &trial, &q));
-            }
         }
         if want_plot {
             plot_trial = Some(trial);
@@ -243,13 +243,21 @@ fn write_atomic(p: &std::path::Path, bytes: &[u8]) -> Result<()> {
     Ok(())
 }
 
-fn trace(label: &str, trial: &Trial, q: &[UnitQuaternion<f64>]) -> orient_plot::ErrorTrace {
+/// The error curves of one estimator on `trial`; the legend gives the trial's scored RMS
+/// (`errors`, over the movement rows, as the tables do), not that of the whole curve.
+fn trace(
+    label: &str,
+    trial: &Trial,
+    q: &[UnitQuaternion<f64>],
+    errors: &broad::Errors,
+) -> orient_plot::ErrorTrace {
     let mut t = orient_plot::ErrorTrace {
         filter: label.into(),
         time_s: vec![],
         total_deg: vec![],
         heading_deg: vec![],
         inclination_deg: vec![],
+        rms_deg: Some([errors.total_deg, errors.heading_deg, errors.inclination_deg]),
     };
     for ((s, est), r) in trial.samples.iter().zip(q).zip(&trial.q_ref) {
         let (a, h, i) = r.map_or((f64::NAN, f64::NAN, f64::NAN), |r| {

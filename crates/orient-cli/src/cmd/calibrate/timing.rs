@@ -109,13 +109,19 @@ pub fn run(a: Args) -> Result<()> {
         e.pairs,
         a.horizon_ms
     );
-    if e.delay_s.abs() <= e.sigma_s {
-        // Within its own 1σ of zero: no evidence of a delay, nothing to change.
+    // Within 2σ of zero (no evidence of a delay), or under a tenth of a sample (nothing a
+    // filter would gain): no change to suggest.
+    let within = e.delay_s.abs() <= 2.0 * e.sigma_s;
+    if within || (e.delay_s * rate).abs() < 0.1 {
         say!(
-            "the delay is consistent with zero (|{:.2} ms| ≤ 1σ {:.2} ms): no compensation \
-             needed, keep mag_delay_s at 0",
+            "the delay is consistent with zero ({:.2} ms is {}): no compensation needed, keep \
+             mag_delay_s at 0",
             e.delay_s * 1e3,
-            e.sigma_s * 1e3
+            if within {
+                format!("within 2σ = {:.2} ms of zero", 2.0 * e.sigma_s * 1e3)
+            } else {
+                format!("{:.2} of a sample", (e.delay_s * rate).abs())
+            }
         );
     } else {
         say!(
