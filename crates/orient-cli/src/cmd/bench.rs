@@ -140,6 +140,16 @@ fn broad_run(a: BroadArgs) -> Result<()> {
         bail!("{}: no trial CSV files", a.dir.display());
     }
     let est = estimators(&a)?;
+    // Every output is checked before the benchmark runs (a bad path would lose its results).
+    let inputs: Vec<_> = files.iter().map(|f| Some(("trial", f.as_path()))).collect();
+    super::paths::check(
+        &inputs,
+        &[
+            a.json.as_deref().map(|p| ("--json", p)),
+            a.csv.as_deref().map(|p| ("--csv", p)),
+            a.plot.as_deref().map(|p| ("--plot", p)),
+        ],
+    )?;
     let mut results: Vec<Vec<broad::TrialResult>> = est.iter().map(|_| Vec::new()).collect();
     let mut plot_traces = Vec::new();
     let mut plot_trial = None;
@@ -159,14 +169,14 @@ fn broad_run(a: BroadArgs) -> Result<()> {
             };
             let q = e.run(&input)?;
             let errors = broad::evaluate(&trial, &q)?;
+            if want_plot {
+                plot_traces.push(trace(&e.label, &trial, &q, &errors));
+            }
             results[k].push(broad::TrialResult {
                 group: broad::group_of(&trial.name).to_string(),
                 trial: trial.name.clone(),
                 errors,
             });
-            if want_plot {
-                plot_traces.push(trace(&e.label, &trial, &q));
-            }
         }
         if want_plot {
             plot_trial = Some(trial);
@@ -180,13 +190,16 @@ fn broad_run(a: BroadArgs) -> Result<()> {
         .map(|(e, r)| Report::new(&e.label, r))
         .collect();
     for r in &reports {
-        println!("{}", r.to_table());
+        say!("{}", r.to_table());
     }
-    println!("| estimator | total | heading | inclination |\n|---|---|---|---|");
+    say!("| estimator | total | heading | inclination |\n|---|---|---|---|");
     for r in &reports {
-        println!(
+        say!(
             "| {} | {:.2} | {:.2} | {:.2} |",
-            r.estimator, r.mean.total_deg, r.mean.heading_deg, r.mean.inclination_deg
+            r.estimator,
+            r.mean.total_deg,
+            r.mean.heading_deg,
+            r.mean.inclination_deg
         );
     }
     if let Some(p) = &a.json {
@@ -230,13 +243,21 @@ fn write_atomic(p: &std::path::Path, bytes: &[u8]) -> Result<()> {
     Ok(())
 }
 
-fn trace(label: &str, trial: &Trial, q: &[UnitQuaternion<f64>]) -> orient_plot::ErrorTrace {
+/// The error curves of one estimator on `trial`; the legend gives the trial's scored RMS
+/// (`errors`, over the movement rows, as the tables do), not that of the whole curve.
+fn trace(
+    label: &str,
+    trial: &Trial,
+    q: &[UnitQuaternion<f64>],
+    errors: &broad::Errors,
+) -> orient_plot::ErrorTrace {
     let mut t = orient_plot::ErrorTrace {
         filter: label.into(),
         time_s: vec![],
         total_deg: vec![],
         heading_deg: vec![],
         inclination_deg: vec![],
+        rms_deg: Some([errors.total_deg, errors.heading_deg, errors.inclination_deg]),
     };
     for ((s, est), r) in trial.samples.iter().zip(q).zip(&trial.q_ref) {
         let (a, h, i) = r.map_or((f64::NAN, f64::NAN, f64::NAN), |r| {
