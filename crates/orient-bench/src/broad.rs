@@ -259,7 +259,11 @@ impl Report {
             } else {
                 ""
             },
-            if sig { " ≤3σ heading | ≤3σ tilt |" } else { "" },
+            if sig {
+                " ≤3σ heading | ≤3σ tilt |"
+            } else {
+                ""
+            },
             if sig { "---|---|" } else { "" },
         );
         let row = |s: &mut String, name: &str, e: &Errors| {
@@ -355,12 +359,13 @@ pub fn run_folder(
     Ok(Report::new(estimator, results))
 }
 
+/// Per sample of a trial: the attitude (sensor → ENU) and, where the estimator reports them,
+/// `(σ_tilt, σ_heading)` in rad.
+pub type Attitudes = (Vec<UnitQuaternion<f64>>, Vec<Option<Vector2<f64>>>);
+
 /// Runs a causal filter over a trial and returns its attitudes converted to ENU and, per
 /// sample, its `(σ_tilt, σ_heading)` (rad) where it reports them.
-pub fn run_filter_with_sigma(
-    filter: &mut dyn OrientationFilter<f64>,
-    trial: &Trial,
-) -> (Vec<UnitQuaternion<f64>>, Vec<Option<Vector2<f64>>>) {
+pub fn run_filter_with_sigma(filter: &mut dyn OrientationFilter<f64>, trial: &Trial) -> Attitudes {
     filter.reset();
     trial
         .samples
@@ -461,8 +466,14 @@ mod tests {
         assert_eq!(r.worst_trial, "b");
         assert_relative_eq!(r.worst_over_median, 1.5);
         let t = r.to_table();
-        assert!(t.contains("| b | 3.00 | 4.00 | 5.00 | 50.0 % | 100.0 % |"), "{t}");
+        assert!(
+            t.contains("| b | 3.00 | 4.00 | 5.00 | 50.0 % | 100.0 % |"),
+            "{t}"
+        );
         assert!(t.contains("| a | 1.00 | 2.00 | 3.00 | – | – |"), "{t}");
-        assert!(t.contains("worst trial: b (3.00°, 1.5× the median trial)"), "{t}");
+        assert!(
+            t.contains("worst trial: b (3.00°, 1.5× the median trial)"),
+            "{t}"
+        );
     }
 }

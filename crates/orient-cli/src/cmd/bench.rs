@@ -29,8 +29,10 @@ without reference skipped), groups and the whole folder the mean over trials.";
 /// Arguments of `orient bench broad`.
 #[derive(clap::Args)]
 pub struct BroadArgs {
-    /// Folder of trial CSVs.
-    pub dir: PathBuf,
+    /// Folders of trial CSVs (one or more): one table per folder, then the mean over every
+    /// trial of all folders.
+    #[arg(required = true, num_args = 1.., value_name = "DIR")]
+    pub dirs: Vec<PathBuf>,
     /// Filters, comma-separated, or `all`.
     #[arg(long, default_value = "ekf")]
     pub filters: String,
@@ -71,7 +73,8 @@ struct Estimator {
 }
 
 impl Estimator {
-    fn run(&self, trial: &Trial) -> Result<Vec<UnitQuaternion<f64>>> {
+    /// The attitudes (sensor → ENU) and, where the filter reports them, `(σ_tilt, σ_heading)`.
+    fn run(&self, trial: &Trial) -> Result<broad::Attitudes> {
         if self.smooth {
             let mut s =
                 orient_filters::smoother::RtsSmoother::<f64>::new(self.choice.smoother_settings()?);
@@ -81,11 +84,11 @@ impl Estimator {
             return Ok(s
                 .finish()
                 .iter()
-                .map(|e| EarthFrame::Enu.convert(e.frame, &e.q))
-                .collect());
+                .map(|e| (EarthFrame::Enu.convert(e.frame, &e.q), e.sigma_tilt_heading))
+                .unzip());
         }
         let mut f = self.choice.build()?;
-        Ok(broad::run_filter(f.as_mut(), trial))
+        Ok(broad::run_filter_with_sigma(f.as_mut(), trial))
     }
 }
 
@@ -135,13 +138,24 @@ fn estimators(a: &BroadArgs) -> Result<Vec<Estimator>> {
 }
 
 fn broad_run(a: BroadArgs) -> Result<()> {
-    let files = trial_files(&a.dir)?;
-    if files.is_empty() {
-        bail!("{}: no trial CSV files", a.dir.display());
+    let mut folders = Vec::new();
+    for d in &a.dirs {
+        let files = trial_files(d)?;
+        if files.is_empty() {
+            bail!("{}: no trial CSV files", d.display());
+        }
+        let name = d.file_name().map_or_else(
+            || d.display().to_string(),
+            |n| n.to_string_lossy().into_owned(),
+        );
+        folders.push((name, files));
     }
     let est = estimators(&a)?;
     // Every output is checked before the benchmark runs (a bad path would lose its results).
-    let inputs: Vec<_> = files.iter().map(|f| Some(("trial", f.as_path()))).collect();
+    let inputs: Vec<_> = folders
+        .iter()
+        .flat_map(|(_, fs)| fs.iter().map(|f| Some(("trial", f.as_path()))))
+        .collect();
     super::paths::check(
         &inputs,
         &[
@@ -150,56 +164,79 @@ fn broad_run(a: BroadArgs) -> Result<()> {
             a.plot.as_deref().map(|p| ("--plot", p)),
         ],
     )?;
-    let mut results: Vec<Vec<broad::TrialResult>> = est.iter().map(|_| Vec::new()).collect();
+    let multi = folders.len() > 1;
+    let n_files: usize = folders.iter().map(|(_, f)| f.len()).sum();
     let mut plot_traces = Vec::new();
     let mut plot_trial = None;
-    let bar = progress::for_count(files.len() as u64, "bench broad");
-    for (i, f) in files.iter().enumerate() {
-        let trial = Trial::load(f).with_context(|| format!("trial {}", f.display()))?;
-        let want_plot = a.plot.is_some()
-            && match &a.plot_trial {
-                Some(p) => trial.name.starts_with(p.as_str()),
-                None => i == 0,
-            };
-        for (k, e) in est.iter().enumerate() {
-            let input = if e.choice.use_mag {
-                trial.clone()
-            } else {
-                trial.without_mag()
-            };
-            let q = e.run(&input)?;
-            let errors = broad::evaluate(&trial, &q)?;
-            if want_plot {
-                plot_traces.push(trace(&e.label, &trial, &q, &errors));
+    let bar = progress::for_count(n_files as u64, "bench broad");
+    let mut reports: Vec<Report> = Vec::new();
+    let mut all: Vec<Vec<broad::TrialResult>> = est.iter().map(|_| Vec::new()).collect();
+    for (fi, (fname, files)) in folders.iter().enumerate() {
+        let mut results: Vec<Vec<broad::TrialResult>> = est.iter().map(|_| Vec::new()).collect();
+        for (i, f) in files.iter().enumerate() {
+            let trial = Trial::load(f).with_context(|| format!("trial {}", f.display()))?;
+            let want_plot = a.plot.is_some()
+                && plot_trial.is_none()
+                && match &a.plot_trial {
+                    Some(p) => trial.name.starts_with(p.as_str()),
+                    None => fi == 0 && i == 0,
+                };
+            for (k, e) in est.iter().enumerate() {
+                let input = if e.choice.use_mag {
+                    trial.clone()
+                } else {
+                    trial.without_mag()
+                };
+                let (q, sigma) = e.run(&input)?;
+                let errors = broad::evaluate_with_sigma(&trial, &q, &sigma)?;
+                if want_plot {
+                    plot_traces.push(trace(&e.label, &trial, &q, &errors));
+                }
+                results[k].push(broad::TrialResult {
+                    group: broad::group_of(&trial.name).to_string(),
+                    trial: trial.name.clone(),
+                    errors,
+                });
             }
-            results[k].push(broad::TrialResult {
-                group: broad::group_of(&trial.name).to_string(),
-                trial: trial.name.clone(),
-                errors,
-            });
+            if want_plot {
+                plot_trial = Some(trial);
+            }
+            bar.inc(1);
         }
-        if want_plot {
-            plot_trial = Some(trial);
+        for (k, (e, r)) in est.iter().zip(results).enumerate() {
+            all[k].extend(r.iter().cloned());
+            let label = if multi {
+                format!("{} @ {fname}", e.label)
+            } else {
+                e.label.clone()
+            };
+            reports.push(Report::new(&label, r));
         }
-        bar.inc(1);
     }
     bar.finish_and_clear();
-    let reports: Vec<Report> = est
-        .iter()
-        .zip(results)
-        .map(|(e, r)| Report::new(&e.label, r))
-        .collect();
+    if multi {
+        for (e, r) in est.iter().zip(all) {
+            reports.push(Report::new(&format!("{} @ all", e.label), r));
+        }
+    }
     for r in &reports {
         say!("{}", r.to_table());
     }
-    say!("| estimator | total | heading | inclination |\n|---|---|---|---|");
+    say!(
+        "| estimator | total | heading | inclination | ≤3σ heading | ≤3σ tilt | worst trial (× median) |\n|---|---|---|---|---|---|---|"
+    );
+    let pct = |x: Option<f64>| x.map_or("–".to_string(), |v| format!("{:.1} %", 100.0 * v));
     for r in &reports {
         say!(
-            "| {} | {:.2} | {:.2} | {:.2} |",
+            "| {} | {:.2} | {:.2} | {:.2} | {} | {} | {} ({:.1}×) |",
             r.estimator,
             r.mean.total_deg,
             r.mean.heading_deg,
-            r.mean.inclination_deg
+            r.mean.inclination_deg,
+            pct(r.mean.heading_within_3sigma),
+            pct(r.mean.tilt_within_3sigma),
+            r.worst_trial,
+            r.worst_over_median
         );
     }
     if let Some(p) = &a.json {

@@ -201,6 +201,10 @@ pub(crate) fn exp_small<T: Real>(v: &Vector3<T>) -> UnitQuaternion<T> {
 /// without the sensor itself being at a magnet, where heading is lost anyway).
 const MAG_OUTLIER_FACTOR: f64 = 4.0;
 
+/// Prior 1-σ of the magnetometer delay behind the gyro, s (delays of real sensors: 10 ms on
+/// BROAD's, 30–40 ms on a Nexus 5).
+pub(crate) const MAG_DELAY_PRIOR_S: f64 = 0.02;
+
 /// Length of the start-up phase after a start in motion, in accelerometer low-pass time
 /// constants: the tilt covariance floor fades over it and the bias is not learnt from the tilt.
 const START_WINDOWS: f64 = 1.0;
@@ -293,8 +297,8 @@ pub struct Ekf<T: Real> {
     mag_wander_var: T,
     /// Magnetometer delay behind the gyro in use, s (fixed or estimated online).
     mag_delay: T,
-    /// Mean square of the delay sensitivity `∂ψ/∂d` (1/s²), for the online estimate.
-    mag_delay_sgg: T,
+    /// Variance of the online delay estimate, s².
+    mag_delay_var: T,
     /// Error-state correction of this sample's updates, applied once at the end (the
     /// measurements of one sample are processed sequentially with the same linearisation
     /// point, each residual corrected by `H · pending`: the same as one stacked update).
@@ -345,7 +349,7 @@ impl<T: Real> Ekf<T> {
             } else {
                 T::c(settings.mag_delay_s)
             },
-            mag_delay_sgg: T::zero(),
+            mag_delay_var: T::c(MAG_DELAY_PRIOR_S * MAG_DELAY_PRIOR_S),
             m_lpf: Vector3::zeros(),
             m_lpf_ok: false,
             mag_wander_var: T::zero(),
@@ -1185,7 +1189,7 @@ impl<T: Real> Ekf<T> {
             // The delay is learnt from an undisturbed field once the heading has had one
             // window to settle (a start inside a disturbance would teach it the disturbance).
             if self.mag_reject_s == T::zero() && self.time_since_init_s >= p.mag_delay_window {
-                self.learn_mag_delay(&me, wxm, h2, r, T::c(3.0) * s.sqrt(), dt_mag);
+                self.learn_mag_delay(&me, wxm, h2, r, s, dt_mag);
             }
         }
         if !(s > T::zero()) {
@@ -1195,39 +1199,34 @@ impl<T: Real> Ekf<T> {
     }
 
     /// Online estimate of the magnetometer's delay behind the gyro from an accepted heading
-    /// innovation `r` of the compensated field `me` (earth frame, horizontal norm² `h2`).
-    /// With the true delay `d` and the estimate `d̂`, `r = e_ψ − (d − d̂)·g`, `g = ∂ψ/∂d` the
-    /// heading change of the field along `−ω × m`; a normalised least-mean-squares step with
-    /// forgetting ([`EkfSettings::mag_delay_window_s`]) drives the correlation of `r` and `g`
-    /// to zero. The heading error `e_ψ` is uncorrelated with the rotation rate on average, so
-    /// the estimate converges to `d` over motion; at rest `g = 0` and it holds.
-    /// The innovation is clipped at `sd` (3 σ of the innovation: a Huber step), so that a disturbance the
-    /// detector missed moves the estimate little.
-    fn learn_mag_delay(
-        &mut self,
-        me: &Vector3<T>,
-        wxm: &Vector3<T>,
-        h2: T,
-        r: T,
-        sd: T,
-        dt_mag: T,
-    ) {
-        if !self.settings.mag_delay_s.is_nan() {
+    /// innovation `r` (variance `s`) of the compensated field `me` (earth frame, horizontal
+    /// norm² `h2`). With the true delay `d` and the estimate `d̂`, `r = e_ψ − (d − d̂)·g`,
+    /// `g = ∂ψ/∂d` the heading change of the field along `−ω × m`: a scalar Kalman filter of
+    /// `d` (prior σ [`MAG_DELAY_PRIOR_S`], a random walk that regains the prior over
+    /// [`EkfSettings::mag_delay_window_s`]) on these innovations. It learns fast when the
+    /// rotation rate changes a lot and holds at rest (`g = 0`); a steady rotation makes the
+    /// delay a constant heading offset, which the heading state absorbs. The innovation is
+    /// clipped at 3 σ (a Huber step), so that a disturbance the detector missed moves the
+    /// estimate little.
+    fn learn_mag_delay(&mut self, me: &Vector3<T>, wxm: &Vector3<T>, h2: T, r: T, s: T, dt_mag: T) {
+        if !self.settings.mag_delay_s.is_nan() || !(s > T::zero()) {
             return;
         }
         let dme = self.q * (-wxm);
         let g = (me.x * dme.y - me.y * dme.x) / h2;
-        let a = (dt_mag / self.p.mag_delay_window).min(T::one());
-        self.mag_delay_sgg += (g * g - self.mag_delay_sgg) * a;
-        // Rotation must have been seen (|g| of a few °/s on average) before a step is taken.
-        let floor = T::c(1e-3);
-        if self.mag_delay_sgg > floor {
-            let r = r.max(-sd).min(sd);
-            let step = a * r * g / self.mag_delay_sgg;
-            self.mag_delay = (self.mag_delay - step)
+        let prior = T::c(MAG_DELAY_PRIOR_S * MAG_DELAY_PRIOR_S);
+        let pd = self.mag_delay_var;
+        let k = pd * g / (g * g * pd + s);
+        let sd = T::c(3.0) * s.sqrt();
+        let r = r.max(-sd).min(sd);
+        if k.is_finite() {
+            self.mag_delay = (self.mag_delay - k * r)
                 .max(self.p.mag_delay_min)
                 .min(self.p.mag_delay_max);
+            self.mag_delay_var = ((T::one() - k * g) * pd).max(T::zero());
         }
+        self.mag_delay_var =
+            (self.mag_delay_var + prior * dt_mag / self.p.mag_delay_window).min(prior);
     }
 
     /// Rank-one Joseph-form update with the gain projected on the heading component:

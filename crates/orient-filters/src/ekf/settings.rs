@@ -130,7 +130,9 @@ pub struct EkfSettings {
     /// ±[`Self::mag_delay_max_s`]; a finite value fixes it (measure it from motion data with
     /// `orient calibrate timing`; the BROAD sensor's is 10.3 ms).
     pub mag_delay_s: f64,
-    /// Memory of the online delay estimate, s of magnetometer time. Default 30.
+    /// Memory of the online delay estimate, s of magnetometer time; learning starts after the
+    /// filter has run this long. Default 15 (BROAD and the smartphones change by < 0.01° between
+    /// 10 and 30).
     pub mag_delay_window_s: f64,
     /// Upper bound of the online delay estimate, s. Default 0.1 (a magnetometer sampled at
     /// 10 Hz behind a 100 Hz gyro).
@@ -241,7 +243,7 @@ impl Default for EkfSettings {
             mag_consistency_gain: 0.1,
             mag_heading_noise_deg_rt_hz: 0.15,
             mag_delay_s: f64::NAN,
-            mag_delay_window_s: 30.0,
+            mag_delay_window_s: 15.0,
             mag_delay_max_s: 0.1,
             mag_delay_min_s: -0.02,
             mag_declination_deg: 0.0,

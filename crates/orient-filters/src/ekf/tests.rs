@@ -688,7 +688,7 @@ fn lag_model_learns_the_bias_in_rotation() {
 }
 
 /// Fast rotation about the vertical (200 °/s) with a magnetometer that is 12 ms late: the
-/// heading is off by ≈ 2.4° without compensation; `mag_delay_s` removes the offset.
+/// heading is off by up to ≈ 2.8° without compensation; `mag_delay_s` removes the offset.
 /// Returns the RMS heading error (°) over the last 20 s of 100 s.
 /// `delay`: `Some(d)` fixes the compensation at `d`, `None` estimates it online (the default).
 /// Also returns the delay in use at the end, s.
@@ -708,9 +708,15 @@ fn delayed_magnetometer(delay: Option<f64>) -> (f64, f64) {
     let mut past_mag = std::collections::VecDeque::new();
     let (mut sum2, mut n) = (0.0, 0);
     for k in 0..25_000 {
-        // Body rate with a large vertical component and a slow wobble.
+        // Body rate with a large vertical component that turns back and forth (a steady rate
+        // would make the delay a constant heading offset, indistinguishable from a heading
+        // error) and a slow wobble.
         let t = k as f64 * dt;
-        let w = Vector3::new(0.3 * (0.5 * t).sin(), 0.3 * (0.7 * t).cos(), 3.5);
+        let w = Vector3::new(
+            0.3 * (0.5 * t).sin(),
+            0.3 * (0.7 * t).cos(),
+            4.0 * (0.25 * t).sin(),
+        );
         let mut s = sim.step::<f64>(w, Vector3::zeros(), Vector3::zeros());
         past_mag.push_back(s.mag);
         s.mag = if past_mag.len() > delay_steps {
@@ -733,13 +739,13 @@ fn magnetometer_delay_is_compensated() {
     let (fixed, _) = delayed_magnetometer(Some(0.012));
     let (online, d) = delayed_magnetometer(None);
     std::println!(
-        "200 °/s with a 12 ms late magnetometer: heading RMS {late:.3}° uncompensated, \
+        "up to 230 °/s with a 12 ms late magnetometer: heading RMS {late:.3}° uncompensated, \
          {fixed:.3}° with the true delay, {online:.3}° with the online estimate ({:.2} ms)",
         d * 1e3
     );
-    assert!(late > 1.5, "{late}");
+    assert!(late > 1.0, "{late}");
     assert!(fixed < 0.3, "{fixed}");
-    // The online estimate starts after one window (30 s) and has converged by 80 s, where
+    // The online estimate starts after one window (15 s) and has converged by 80 s, where
     // the score starts.
     assert!((d - 0.012).abs() < 0.002, "online delay {d}");
     assert!(online < 0.5, "{online}");
