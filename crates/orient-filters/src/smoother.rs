@@ -34,6 +34,11 @@ pub struct RtsSmoother<T: Real> {
     records: Vec<StepRecord<T>>,
     forward: Vec<Estimate<T>>,
     acc: Vec<Vector3<T>>,
+    /// With the magnetometer delay estimated online ([`EkfSettings::mag_delay_s`] NaN), the
+    /// samples and the velocity fixes (with the index of the sample they precede) are kept:
+    /// [`Self::finish`] runs the forward pass again with the delay the first pass ended on,
+    /// so that the whole log is smoothed with the delay learnt from the log itself.
+    replay: Option<(Vec<ImuSample<T>>, Vec<(usize, f64, Vector3<T>)>)>,
 }
 
 impl<T: Real> RtsSmoother<T> {
@@ -44,6 +49,10 @@ impl<T: Real> RtsSmoother<T> {
             records: Vec::new(),
             forward: Vec::new(),
             acc: Vec::new(),
+            replay: settings
+                .mag_delay_s
+                .is_nan()
+                .then(|| (Vec::new(), Vec::new())),
         }
     }
 
@@ -54,6 +63,9 @@ impl<T: Real> RtsSmoother<T> {
         self.records.push(rec);
         self.forward.push(e);
         self.acc.push(sample.acc);
+        if let Some((samples, _)) = self.replay.as_mut() {
+            samples.push(*sample);
+        }
         e
     }
 
@@ -61,6 +73,10 @@ impl<T: Real> RtsSmoother<T> {
     /// the [`Self::push`] of the first sample at or after `t_s`.
     pub fn aid_velocity(&mut self, t_s: f64, v_earth_m_s: Vector3<T>) {
         self.ekf.aid_velocity(t_s, v_earth_m_s);
+        let next = self.records.len();
+        if let Some((_, aids)) = self.replay.as_mut() {
+            aids.push((next, t_s, v_earth_m_s));
+        }
     }
 
     /// The forward (causal) estimates so far.
@@ -70,7 +86,20 @@ impl<T: Real> RtsSmoother<T> {
 
     /// Runs the backward pass and returns one smoothed estimate per pushed sample. Flags are
     /// those of the forward pass.
-    pub fn finish(self) -> Vec<Estimate<T>> {
+    pub fn finish(mut self) -> Vec<Estimate<T>> {
+        if let Some((samples, aids)) = self.replay.take() {
+            let mut settings = *self.ekf.settings();
+            settings.mag_delay_s = self.ekf.mag_delay_s().f64();
+            let mut again = Self::new(settings);
+            let mut next_aid = aids.iter().peekable();
+            for (k, x) in samples.iter().enumerate() {
+                while let Some((_, t, v)) = next_aid.next_if(|a| a.0 <= k) {
+                    again.aid_velocity(*t, *v);
+                }
+                again.push(x);
+            }
+            self = again;
+        }
         let n = self.records.len();
         let settings = *self.ekf.settings();
         let g_up = settings.frame.up::<T>() * T::c(settings.gravity_m_s2);

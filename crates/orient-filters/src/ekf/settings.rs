@@ -291,18 +291,23 @@ impl EkfSettings {
     /// smoother also averages over the future, so a shorter heading time constant (≈ 7 s
     /// instead of ≈ 15 s) costs less noise and follows real heading changes better. On BROAD
     /// the smoothed mean heading error drops from 2.18° to 1.94° with it, below the forward
-    /// filter's 2.04°.
+    /// filter's 2.04° (measured with the session-2 defaults). And with a larger gyro bias
+    /// random walk ([`Self::OFFLINE_GYRO_BIAS_RW_DPS_RT_S`]).
     pub fn offline_with_frame(frame: EarthFrame) -> Self {
         Self {
             mag_heading_noise_deg_rt_hz: Self::OFFLINE_MAG_HEADING_NOISE_DEG_RT_HZ,
-            // The RTS backward pass does not yet cope with the consistency-weighted heading
-            // (with the forward default 0.1 one smartphone trial is smoothed to 48°, its
-            // forward run is 12°); without it the smoother is the most robust (worst smartphone
-            // trial 20°). See crates/orient-bench/results/README.md.
-            mag_consistency_gain: 0.0,
+            gyro_bias_rw_dps_rt_s: Self::OFFLINE_GYRO_BIAS_RW_DPS_RT_S,
             ..Self::with_frame(frame)
         }
     }
+
+    /// Gyro bias random walk of [`Self::offline_with_frame`], °/s/√s. The backward pass
+    /// carries the bias of the end of the log back to its start; with the causal filter's
+    /// small random walk that bias is one constant for the whole log, and a bias error learnt
+    /// in motion (0.7 °/s on a smartphone in a pocket) became a heading drift of 60° at the
+    /// start. A larger walk lets the smoothed bias follow the data: smartphones 10.2° → 6.2°,
+    /// BROAD 1.91° → 2.13° (0.03: 6.6 / 2.06; 0.1: 6.3 / 2.24). Default 0.05.
+    pub const OFFLINE_GYRO_BIAS_RW_DPS_RT_S: f64 = 0.05;
 
     /// Magnetometer heading noise density of [`Self::offline_with_frame`], °/√Hz.
     pub const OFFLINE_MAG_HEADING_NOISE_DEG_RT_HZ: f64 = 0.07;
