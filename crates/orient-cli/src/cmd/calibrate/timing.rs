@@ -73,9 +73,10 @@ pub fn run(a: Args) -> Result<()> {
     for rec in reader.by_ref() {
         let rec = rec?;
         rows.tick();
-        let s = model
-            .as_ref()
-            .map_or(rec.sample, |m| m.correct(&rec.sample));
+        let s = match (&model, &a.cal) {
+            (Some(m), Some(c)) => crate::cmd::common::correct_checked(m, &rec, &a.input, c)?,
+            _ => rec.sample,
+        };
         t_s.push(s.t_s);
         gyr.push(s.gyr);
         mag.push(s.mag);
