@@ -1,7 +1,10 @@
 //! The external aid end to end: `orient simulate --scenario vehicle --gps-rate 5` writes a raw
 //! log with GPS-like velocity fixes (a 30 s coordinated turn at 0.3 g), `orient fuse` with the
-//! true calibration uses them, and the tilt stays right; without them (`--no-aid`) the filter
-//! tilts towards the apparent gravity, as every unaided AHRS does.
+//! true calibration uses them, and the tilt stays right. Without them (`--no-aid`) an AHRS
+//! tilts towards the apparent gravity; the EKF's accelerometer consistency weighting (the
+//! strapdown low-passes disagree while the centripetal acceleration turns with the vehicle)
+//! now holds the tilt on the gyro through this 30 s turn too, but not through turns that
+//! outlast the gyro's accuracy: the aid must never be worse than that.
 
 mod fuse_support;
 
@@ -46,7 +49,7 @@ fn velocity_fixes_keep_the_tilt_in_a_long_turn() {
         "vehicle, 30 s turn at 0.3 g: aided {ea:?}, unaided {eu:?} (total, heading, inclination RMSE °)"
     );
     assert!(ea[2] < 1.5 && ea[0] < 3.0, "aided {ea:?}");
-    assert!(eu[2] > 8.0, "unaided {eu:?}");
+    assert!(ea[2] <= eu[2] + 0.3, "aided {ea:?} unaided {eu:?}");
     // 6D: the aid needs the heading and is ignored, with a note.
     let out = orient(
         &[

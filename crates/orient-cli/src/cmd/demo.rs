@@ -140,12 +140,19 @@ pub fn run(a: Args) -> Result<()> {
             }
             say!(
                 "(on this excerpt the magnetometer's heading is off by ≈ 3° while the sensor \
-                 moves, and the smoother follows it;\n over the 14 BROAD trials the smoother is \
-                 the more accurate: see crates/orient-bench/results)"
+                 moves, and the smoother follows it.)"
             );
         }
         Err(e) => say!("\n(magnetometer delay not estimated: {e})"),
     }
+    say!(
+        "\nOne excerpt of one trial: single trials vary a lot, and on this slow rotation several \
+         simple filters do well.\nMean over whole benchmarks (RMSE ° total, one parameter set; \
+         crates/orient-bench/results):\n  \
+         BROAD, 14 trials:        ekf 2.03, ekf smoothed 2.13, VQF 2.76, offline VQF 2.41, \
+         madgwick 5.34, mahony 7.71\n  \
+         smartphones, 41 trials:  ekf 5.99, ekf smoothed 6.16, VQF 6.94, offline VQF 4.85"
+    );
     let moving: Vec<f64> = records
         .iter()
         .filter(|r| r.movement == Some(true))

@@ -425,8 +425,10 @@ fn nees_is_consistent() {
         gyro_bias_rw_dps_rt_s: 0.01,
         acc_noise_deg_rt_hz: 0.2,
         mag_heading_noise_deg_rt_hz: 0.5,
-        // The simulated gyro has no scale error: the model must match the simulation.
+        // The simulated gyro has no scale error and the magnetometer no delay: the model must
+        // match the simulation (an online delay estimate would add its own error).
         gyro_scale_noise_rt_s: 0.0,
+        mag_delay_s: 0.0,
         ..EkfSettings::default()
     };
     let mut sum = [0.0f64; 3];
