@@ -281,6 +281,7 @@ impl SimConfig {
             ));
         }
         self.earth.validate()?;
+        self.imu.mag.validate()?;
         self.temperature.validate()?;
         for d in &self.disturbances {
             d.validate()?;

@@ -10,6 +10,7 @@
 //! |---|---|
 //! | [`ImuErrors::ideal`] | no error of any kind, no noise, no quantization, no saturation |
 //! | [`ImuErrors::typical_mems`] | a consumer MEMS IMU (MPU-9250 / BMI160 / LSM9DS1 class), values below |
+//! | [`ImuErrors::phone`] | what a smartphone's *calibrated* sensor outputs still carry: residual biases, ±2 g accelerometer, 35 ms late magnetometer |
 
 use crate::error::SimError;
 use crate::noise::ChannelNoise;
@@ -118,6 +119,15 @@ pub struct OutputStage {
 }
 
 impl OutputStage {
+    /// A signed converter of `bits` bits over ±`range_raw`: LSB `range / 2^(bits−1)`, clipped at
+    /// the range; `bits` in 1..=32.
+    pub fn full_scale(range_raw: f64, bits: u32) -> Self {
+        Self {
+            lsb_raw: Some(range_raw / f64::from(1u32 << (bits - 1))),
+            saturation_raw: Some(range_raw),
+        }
+    }
+
     fn validate(&self) -> Result<(), SimError> {
         if let Some(l) = self.lsb_raw
             && !(l.is_finite() && l >= 0.0)
@@ -392,6 +402,10 @@ pub struct MagErrors {
     pub soft_iron: [[f64; 3]; 3],
     /// Noise and output stage.
     pub noise: MagNoise,
+    /// Delay of the magnetometer behind the gyro and accelerometer, s: the reading logged at
+    /// `t` is the field of `t − delay_s` (a magnetometer sampled and filtered on its own clock
+    /// and delivered late, as on smartphones). Default 0.
+    pub delay_s: f64,
 }
 
 impl Default for MagErrors {
@@ -401,6 +415,18 @@ impl Default for MagErrors {
             hard_iron_ut: [0.0; 3],
             soft_iron: IDENTITY,
             noise: MagNoise::default(),
+            delay_s: 0.0,
+        }
+    }
+}
+
+impl MagErrors {
+    /// Checks the delay (finite, ≥ 0: the simulator cannot read the future).
+    pub fn validate(&self) -> Result<(), SimError> {
+        if self.delay_s.is_finite() && self.delay_s >= 0.0 {
+            Ok(())
+        } else {
+            Err(SimError::invalid("mag.delay_s", "must be finite and ≥ 0"))
         }
     }
 }
@@ -425,6 +451,8 @@ pub enum ImuPreset {
     Ideal,
     /// [`ImuErrors::typical_mems`].
     TypicalMems,
+    /// [`ImuErrors::phone`].
+    Phone,
 }
 
 impl ImuPreset {
@@ -433,6 +461,7 @@ impl ImuPreset {
         match self {
             ImuPreset::Ideal => ImuErrors::ideal(),
             ImuPreset::TypicalMems => ImuErrors::typical_mems(),
+            ImuPreset::Phone => ImuErrors::phone(),
         }
     }
 }
@@ -480,10 +509,7 @@ impl ImuErrors {
                 bias_instability_deg_h: Some(10.0),
                 bias_correlation_s: 100.0,
                 rate_random_walk_deg_h_sqrt_h: Some(20.0),
-                output: OutputStage {
-                    lsb_raw: Some(2000.0 * DEG / 32768.0),
-                    saturation_raw: Some(2000.0 * DEG),
-                },
+                output: OutputStage::full_scale(2000.0 * DEG, 16),
                 ..GyroNoise::default()
             },
         };
@@ -505,10 +531,7 @@ impl ImuErrors {
                 bias_instability_ug: Some(50.0),
                 bias_correlation_s: 100.0,
                 bias_random_walk_m_s2_sqrt_s: Some(5e-5),
-                output: OutputStage {
-                    lsb_raw: Some(16.0 * g / 32768.0),
-                    saturation_raw: Some(16.0 * g),
-                },
+                output: OutputStage::full_scale(16.0 * g, 16),
                 ..AccelNoise::default()
             },
         };
@@ -536,6 +559,84 @@ impl ImuErrors {
                 },
                 ..MagNoise::default()
             },
+            delay_s: 0.0,
+        };
+        Self { accel, gyro, mag }
+    }
+
+    /// A smartphone's sensors as an app reads them after the phone's own calibration: the
+    /// errors that remain for an attitude filter, so feed the raw output to the filter directly
+    /// (correcting it with [`Self::model`] would remove what this preset is for). Raw units are
+    /// physical units.
+    ///
+    /// * gyro: white 0.015 °/s/√Hz (issue 9 asks 0.01–0.02; data sheets of phone gyros such as
+    ///   the BMI160 and LSM6DS3 give 0.007–0.008 at rest, motion and the phone's filtering add to
+    ///   it); residual bias (0.8, −0.6, 0.5) °/s (phones' online gyro calibration leaves
+    ///   ±0.5–1 °/s while moving), bias instability 20 °/h (τ = 100 s) and a bias random walk of
+    ///   0.001 °/s/√s (216 °/h/√h: 0.01 °/s in 100 s); scale errors 1–1.5 %, cross-axis up to
+    ///   0.5 %; 16-bit at ±2000 °/s;
+    /// * accel: white 200 µg/√Hz (BMI160 180, LSM6DS3 90–130 µg/√Hz, plus the case's
+    ///   vibration); residual bias (0.30, −0.25, 0.35) m/s² (31, 25, 36 mg: phones are factory
+    ///   trimmed to a few tens of mg); scale errors ≈ 1 %; range **±2 g** (19.6 m/s²: the
+    ///   accelerometer of the real smartphone recordings, `tyrex_dev`, saturates there), 16-bit;
+    /// * mag: no hard iron (the phone's calibration removes it) but a residual soft iron of
+    ///   3 % (diagonal 1.03, 0.97, 1.0, off-diagonal 0.02: issue 9 asks 2–5 %); white
+    ///   0.057 µT/√Hz, i.e. **0.4 µT RMS per sample at 50 Hz** (AK09918-class phone
+    ///   magnetometers: 0.15 µT LSB, ≈ 0.4 µT noise); **35 ms behind the gyro**: the online
+    ///   delay of the default EKF ends at 33–39 ms on every undisturbed Nexus 5 trial of the
+    ///   smartphone set (crates/orient-bench/results/README.md).
+    pub fn phone() -> Self {
+        let g = orient_core::STANDARD_GRAVITY;
+        let gyro = GyroErrors {
+            intrinsic: IntrinsicErrors {
+                misalignment: [
+                    [1.0, 0.003, -0.004],
+                    [-0.005, 1.0, 0.002],
+                    [0.004, -0.003, 1.0],
+                ],
+                scale: [1.015, 0.988, 1.012],
+                bias_raw: [0.8 * DEG, -0.6 * DEG, 0.5 * DEG],
+                ..IntrinsicErrors::default()
+            },
+            g_sensitivity_raw_per_m_s2: [[0.0; 3]; 3],
+            noise: GyroNoise {
+                white_deg_s_sqrt_hz: Some(0.015),
+                bias_instability_deg_h: Some(20.0),
+                bias_correlation_s: 100.0,
+                rate_random_walk_deg_h_sqrt_h: Some(0.001 * 3600.0 * 60.0),
+                output: OutputStage::full_scale(2000.0 * DEG, 16),
+                ..GyroNoise::default()
+            },
+        };
+        let accel = AccelErrors {
+            intrinsic: IntrinsicErrors {
+                misalignment: [
+                    [1.0, 0.004, -0.002],
+                    [-0.003, 1.0, 0.004],
+                    [0.002, -0.004, 1.0],
+                ],
+                scale: [1.010, 0.991, 1.008],
+                bias_raw: [0.30, -0.25, 0.35],
+                ..IntrinsicErrors::default()
+            },
+            noise: AccelNoise {
+                white_ug_sqrt_hz: Some(200.0),
+                output: OutputStage::full_scale(2.0 * g, 16),
+                ..AccelNoise::default()
+            },
+        };
+        let mag = MagErrors {
+            soft_iron: [[1.03, 0.02, 0.0], [0.02, 0.97, -0.02], [0.0, -0.02, 1.0]],
+            noise: MagNoise {
+                white_ut_sqrt_hz: 0.4 / 50f64.sqrt(),
+                output: OutputStage {
+                    lsb_raw: Some(0.15),
+                    saturation_raw: Some(4900.0),
+                },
+                ..MagNoise::default()
+            },
+            delay_s: 0.035,
+            ..MagErrors::default()
         };
         Self { accel, gyro, mag }
     }
@@ -589,6 +690,16 @@ mod tests {
         assert!((back.gyr - truth.gyr).norm() < 1e-12);
         assert!((back.acc - truth.acc).norm() < 1e-12);
         assert!((back.mag.unwrap() - truth.mag.unwrap()).norm() < 1e-10);
+        let phone = ImuPreset::Phone.errors();
+        assert_eq!(phone, ImuErrors::phone());
+        let raw = phone.model().unwrap().distort(&truth);
+        assert!((raw.mag.unwrap() - truth.mag.unwrap()).norm() > 0.5);
+        let out = phone.accel.noise.output;
+        assert_eq!(
+            out.saturation_raw,
+            Some(2.0 * orient_core::STANDARD_GRAVITY)
+        );
+        assert!((out.lsb_raw.unwrap() * 32768.0 - out.saturation_raw.unwrap()).abs() < 1e-12);
         let n = ImuErrors::typical_mems().gyro.noise.resolve().unwrap();
         assert!((n.white_density - 0.01 * DEG).abs() < 1e-15);
     }

@@ -8,7 +8,8 @@
 //!    [disturbance](crate::disturbance); the temperature profile `T(t_k)` — this is the
 //!    [`Truth`];
 //! 2. the stochastic errors of [`crate::noise`] (input-referred, physical units) are added to
-//!    `ω`, `f` and `h` (the latter only on magnetometer samples);
+//!    `ω`, `f` and `h` (the latter only on magnetometer samples, and taken at `t_k − d` for a
+//!    magnetometer delay `d`, [`MagErrors::delay_s`](crate::imu_errors::MagErrors::delay_s));
 //! 3. [`ImuModel::distort`] applies misalignment, temperature-dependent scale and bias,
 //!    g-sensitivity and hard/soft iron (its g-sensitivity term therefore sees the specific
 //!    force including the accelerometer noise, a negligible second-order effect);
@@ -296,7 +297,15 @@ impl Iterator for Samples<'_> {
         let truth = sim.truth_at(t);
         let gyr = truth.rate_rad_s + self.gyro.step();
         let acc = truth.specific_force_m_s2 + self.accel.step();
-        let mag = self.has_mag(k).then(|| truth.field_ut + self.mag.step());
+        let delay = sim.cfg.imu.mag.delay_s;
+        let mag = self.has_mag(k).then(|| {
+            let field = if delay > 0.0 {
+                sim.truth_at((t - delay).max(0.0)).field_ut
+            } else {
+                truth.field_ut
+            };
+            field + self.mag.step()
+        });
         let jitter: f64 = StandardNormal.sample(&mut self.jitter);
         let input = ImuSample {
             t_s: t,

@@ -216,3 +216,31 @@ fn timestamp_jitter_has_the_requested_spread() {
     let sd = (s2 / n).sqrt();
     assert!((sd / 2e-4 - 1.0).abs() < 0.05, "{sd}");
 }
+
+#[test]
+fn magnetometer_delay_reads_the_field_of_an_earlier_instant() {
+    let delay = 0.035;
+    let mut imu = ImuErrors::ideal();
+    imu.mag.delay_s = delay;
+    let cfg = SimConfig {
+        trajectory: TrajectoryConfig::Rotations(AxisRotationsConfig::default()),
+        duration_s: Some(10.0),
+        imu,
+        ..SimConfig::default()
+    };
+    let sim = Simulation::new(cfg.clone()).unwrap();
+    let mut moved = 0;
+    for s in sim.samples().filter(|s| s.truth.t_s >= delay) {
+        let m = s.raw.mag.unwrap();
+        let earlier = sim.truth_at(s.truth.t_s - delay).field_ut;
+        assert!((m - earlier).norm() < 1e-12, "t = {}", s.truth.t_s);
+        if (m - s.truth.field_ut).norm() > 1.0 {
+            moved += 1;
+        }
+    }
+    // At 90 °/s a 35 ms delay turns a 50 µT field by 3.2°, 2.7 µT.
+    assert!(moved > 500, "{moved}");
+    let mut bad = cfg;
+    bad.imu.mag.delay_s = -0.01;
+    assert!(Simulation::new(bad).is_err());
+}
