@@ -46,6 +46,7 @@ use crate::error::SimError;
 use crate::imu_errors::{ImuErrors, ImuPreset};
 use crate::temperature::TemperatureProfile;
 use crate::trajectory::Trajectory;
+use crate::trajectory::gait::{Carry, Gait, GaitConfig, StepShape, Turn};
 use crate::trajectory::multipose::{ferraris, multipose};
 use crate::trajectory::poses::{Pose, PoseSequence};
 use crate::trajectory::random::{RandomMotion, RandomMotionConfig};
@@ -55,7 +56,7 @@ use nalgebra::UnitQuaternion;
 use serde::{Deserialize, Serialize};
 
 /// The names accepted by [`SimConfig::scenario`].
-pub const SCENARIOS: [&str; 7] = [
+pub const SCENARIOS: [&str; 11] = [
     "static",
     "multipose",
     "ferraris",
@@ -63,6 +64,10 @@ pub const SCENARIOS: [&str; 7] = [
     "random",
     "vehicle",
     "magnet",
+    "gait-pocket",
+    "gait-swinging",
+    "running",
+    "attached-magnet",
 ];
 
 /// Which trajectory to simulate, with its parameters.
@@ -107,6 +112,8 @@ pub enum TrajectoryConfig {
     Random(RandomMotionConfig),
     /// [`Vehicle`].
     Vehicle(VehicleConfig),
+    /// [`Gait`]: a pedestrian walking or running, the sensor on a swinging limb.
+    Gait(GaitConfig),
 }
 
 fn default_slew_s() -> f64 {
@@ -165,6 +172,7 @@ impl TrajectoryConfig {
                 Box::new(RandomMotion::new(level, &c, seed)?)
             }
             TrajectoryConfig::Vehicle(c) => Box::new(Vehicle::new(c, earth)?),
+            TrajectoryConfig::Gait(c) => Box::new(Gait::new(c, earth)?),
         })
     }
 }
@@ -289,8 +297,8 @@ impl SimConfig {
         Ok(())
     }
 
-    /// A ready-made scenario (one of [`SCENARIOS`]); all use the typical MEMS preset at
-    /// 100 Hz with the magnetometer at 50 Hz, NED, seed 1:
+    /// A ready-made scenario (one of [`SCENARIOS`]); all at 100 Hz with the magnetometer at
+    /// 50 Hz, NED, seed 1. The first seven use the typical MEMS preset:
     ///
     /// * `static` — level 20 s, rolled 30° 20 s, pitched −45° and yawed 90° 20 s (2 s slews);
     /// * `multipose` — 36 poses over the sphere, 3 s each, 2 s rotations between;
@@ -299,12 +307,30 @@ impl SimConfig {
     /// * `random` — 60 s of random motion, 60 °/s and 1 m/s² RMS per axis, 2 Hz bandwidth;
     /// * `vehicle` — accelerate to 20 m/s, 30 s coordinated turn at 0.3 g, brake;
     /// * `magnet` — level at rest 60 s, a 0.5 A·m² magnet 15 cm away from 20 s to 40 s.
+    ///
+    /// The failure modes of phone data (issue 9) use the [phone](ImuErrors::phone) preset
+    /// (feed their raw output to a filter as it is):
+    ///
+    /// * `gait-pocket` — [`Self::walk`] with the phone in a trouser pocket
+    ///   ([`Carry::pocket`]: thigh ±30° at the stride frequency);
+    /// * `gait-swinging` — the same walk with the phone in a hand swinging ±35° on a 0.6 m arm
+    ///   ([`Carry::swinging_hand`]);
+    /// * `running` — [`Self::run`], the phone in the hand of a bent arm; the ±2 g
+    ///   accelerometer clips at every stance;
+    /// * `attached-magnet` — 120 s of random rotation (45 °/s RMS per axis, 1 Hz bandwidth,
+    ///   0.5 m/s² RMS, 5 s start-up) with a magnet fixed to the phone from 40 s on: a constant sensor-frame
+    ///   field of (25, −30, 20) µT (44 µT, as strong as the 50 µT earth field; a magnetic case
+    ///   or mount is an uncalibrated hard iron).
     pub fn scenario(name: &str) -> Result<Self, SimError> {
         let base = SimConfig {
             seed: 1,
             mag_rate_hz: Some(50.0),
             imu: ImuErrors::typical_mems(),
             ..SimConfig::default()
+        };
+        let phone = SimConfig {
+            imu: ImuErrors::phone(),
+            ..base.clone()
         };
         let trajectory = match name {
             "static" => TrajectoryConfig::Static {
@@ -341,8 +367,108 @@ impl SimConfig {
                     ..base
                 });
             }
+            "gait-pocket" | "gait-swinging" | "running" => {
+                let trajectory = TrajectoryConfig::Gait(match name {
+                    "gait-pocket" => Self::walk(Carry::pocket()),
+                    "gait-swinging" => Self::walk(Carry::swinging_hand(35.0)),
+                    _ => Self::run(),
+                });
+                return Ok(SimConfig {
+                    trajectory,
+                    ..phone
+                });
+            }
+            "attached-magnet" => {
+                return Ok(SimConfig {
+                    trajectory: TrajectoryConfig::Random(RandomMotionConfig {
+                        duration_s: 120.0,
+                        rate_rms_deg_s: 45.0,
+                        accel_rms_m_s2: 0.5,
+                        bandwidth_hz: 1.0,
+                        // A slow start: the envelope's derivatives times the slowest position
+                        // tones (metres at 0.05 Hz) would otherwise jolt the first second.
+                        startup_s: 5.0,
+                        ..RandomMotionConfig::default()
+                    }),
+                    disturbances: vec![MagDisturbance {
+                        start_s: 40.0,
+                        // Stays on the phone whatever --duration asks.
+                        end_s: 1e9,
+                        field: DisturbanceField::SensorOffset {
+                            field_ut: [25.0, -30.0, 20.0],
+                        },
+                    }],
+                    ..phone
+                });
+            }
             other => return Err(SimError::UnknownScenario(other.to_string())),
         };
         Ok(SimConfig { trajectory, ..base })
+    }
+
+    /// The walk of `gait-pocket` and `gait-swinging`: 5 s standing, 110 s of walking (2 s to
+    /// start and to stop), 5 s standing; 1.9 steps/s at 1.35 m/s (the preferred cadence and
+    /// speed of adults, about 1.8–2 steps/s and 1.3–1.4 m/s: Bohannon, "Comfortable and
+    /// maximum walking speed of adults aged 20–79 years", Age and Ageing 26(1), 1997); a
+    /// vertical bounce of ±0.35 g per step (trunk accelerometers read about ±0.3–0.5 g,
+    /// Zijlstra & Hof 2003), with a 0.5 g heel-strike pulse of 15 ms; a forward-speed
+    /// oscillation of ±0.15 m/s (±0.17 g at 1.9 Hz, the size of the measured fore-aft trunk
+    /// acceleration); a sideways sway of ±2.5 cm per stride; turns of +90° (at 25 s, 2 s long),
+    /// +180° (45 s, 3 s), −90° (70 s, 2 s) and −180° (90 s, 3 s).
+    pub fn walk(carry: Carry) -> GaitConfig {
+        GaitConfig {
+            turns: Self::turns(2.0, 3.0),
+            carry,
+            ..GaitConfig::default()
+        }
+    }
+
+    /// The run of `running`: the timing of [`Self::walk`] at 2.8 steps/s and 3 m/s (a jog:
+    /// Cavanagh & Kram, "Stride length in distance running", Med. Sci. Sports Exerc. 21(4),
+    /// 1989, report 1.4 strides/s near 3–4 m/s); stance for 60 % of each step (0.21 s of
+    /// contact: Cavanagh & Lafortune, "Ground reaction forces in distance running",
+    /// J. Biomech. 13(5), 1980, measured ≈ 0.2 s), so the ground force peaks at 2.6 body
+    /// weights and the vertical acceleration swings from −1 g in flight to +1.6 g; a 1 g
+    /// landing impact of 10 ms; speed ±0.3 m/s (braking, then propulsion, slowest at
+    /// mid-stance); the phone in the hand of a bent arm (0.3 m below and 0.25 m in front of
+    /// the shoulder) swinging ±30° per stride; the same turns, 3 s (90°) and 4 s (180°) long.
+    pub fn run() -> GaitConfig {
+        GaitConfig {
+            step_hz: 2.8,
+            speed_m_s: 3.0,
+            speed_swing_m_s: 0.3,
+            // Slowest (cos = −1) at mid-stance, 30 % into the step: 180° − 0.3 · 360°.
+            speed_phase_deg: 72.0,
+            sway_m: 0.02,
+            shape: StepShape::Run {
+                stance_fraction: 0.6,
+            },
+            impact_g: 1.0,
+            impact_s: 0.01,
+            turns: Self::turns(3.0, 4.0),
+            carry: Carry {
+                swing_deg: 30.0,
+                arm_m: 0.3,
+                reach_m: 0.25,
+                ..Carry::swinging_hand(30.0)
+            },
+            ..GaitConfig::default()
+        }
+    }
+
+    fn turns(quarter_s: f64, half_s: f64) -> Vec<Turn> {
+        [
+            (25.0, 90.0, quarter_s),
+            (45.0, 180.0, half_s),
+            (70.0, -90.0, quarter_s),
+            (90.0, -180.0, half_s),
+        ]
+        .into_iter()
+        .map(|(at_s, angle_deg, duration_s)| Turn {
+            at_s,
+            angle_deg,
+            duration_s,
+        })
+        .collect()
     }
 }

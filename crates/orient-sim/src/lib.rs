@@ -6,18 +6,20 @@
 //!
 //! * [`trajectory`] — the true motion ([`trajectory::Trajectory`]): static poses, multi-pose
 //!   calibration sequences (sphere, Ferraris), constant-rate rotations, random smooth motion,
-//!   a vehicle with a coordinated turn. Rates and accelerations are analytic (or integrated
+//!   a vehicle with a coordinated turn, a pedestrian walking or running with the sensor in a
+//!   pocket or a swinging hand. Rates and accelerations are analytic (or integrated
 //!   to rounding), so the attitude is the integral of the rate.
 //! * [`profile`] — the smooth one-dimensional profiles trajectories are built from.
 //! * [`earth`] — gravity, geomagnetic field, specific force `f_b = Rᵀ (a − g)`, NED/ENU/NWU.
 //! * [`temperature`] — constant, ramp, exponential warm-up.
 //! * [`disturbance`] — magnets near the sensor for an interval (offset or dipole).
 //! * [`imu_errors`] — the deterministic errors (→ [`orient_core::models::ImuModel`]) and noise
-//!   parameters with units in their names; presets `ideal` and `typical_mems`.
+//!   parameters with units in their names; presets `ideal`, `typical_mems` and `phone`.
 //! * [`noise`] — white noise from a density, Gauss–Markov bias, random walk, quantization,
 //!   saturation.
 //! * [`config`] — [`config::SimConfig`], serde/TOML, and the named scenarios `static`,
-//!   `multipose`, `ferraris`, `rotations`, `random`, `vehicle`, `magnet`.
+//!   `multipose`, `ferraris`, `rotations`, `random`, `vehicle`, `magnet`, and the phone failure
+//!   modes `gait-pocket`, `gait-swinging`, `running`, `attached-magnet`.
 //! * [`simulation`] — [`Simulation`]: yields `(truth, raw)` per sample and exposes the true
 //!   calibration.
 //!

@@ -90,3 +90,45 @@ fn every_scenario_builds_and_runs() {
         );
     }
 }
+
+#[test]
+fn every_scenario_round_trips_through_toml() {
+    for name in SCENARIOS {
+        let cfg = SimConfig::scenario(name).unwrap();
+        let text = cfg.to_toml_string().unwrap();
+        assert_eq!(SimConfig::from_toml_str(&text).unwrap(), cfg, "{name}");
+    }
+}
+
+/// The phone scenarios of issue 9 have the motion they are named for (measured on the truth
+/// and the raw output of the first 60 s).
+#[test]
+fn phone_scenarios_have_their_physics() {
+    let g = 9.80665;
+    for name in ["gait-pocket", "gait-swinging", "running", "attached-magnet"] {
+        let mut cfg = SimConfig::scenario(name).unwrap();
+        cfg.duration_s = Some(60.0);
+        let sim = Simulation::new(cfg).unwrap();
+        let (mut f_max, mut w_max, mut clipped, mut n) = (0.0f64, 0.0f64, 0usize, 0usize);
+        for s in sim.samples() {
+            f_max = f_max.max(s.truth.specific_force_m_s2.norm());
+            w_max = w_max.max(s.truth.rate_rad_s.norm());
+            clipped += usize::from(s.raw.acc.amax() >= 19.6);
+            n += 1;
+        }
+        let share = clipped as f64 / n as f64;
+        println!(
+            "{name}: peak specific force {:.2} g, peak rate {:.0} °/s, accelerometer clipped on \
+             {:.1} % of the samples",
+            f_max / g,
+            w_max.to_degrees(),
+            100.0 * share
+        );
+        match name {
+            "running" => assert!(f_max > 3.0 * g && share > 0.05, "{name}"),
+            "gait-swinging" => assert!(f_max > 1.5 * g && f_max < 3.0 * g, "{name}"),
+            "gait-pocket" => assert!(f_max > 1.2 * g && f_max < 2.5 * g, "{name}"),
+            _ => assert!(share == 0.0, "{name}"),
+        }
+    }
+}

@@ -26,6 +26,13 @@ multipose = 36 poses over the sphere, 3 s each; ferraris = six positions and thr
 rotations = ±90 °/s for 8 s about each axis; random = 60 s of random motion; \
 vehicle = accelerate to 20 m/s, a 30 s coordinated turn at 0.3 g, brake; \
 magnet = level at rest for 60 s with a magnet near the sensor from 20 s to 40 s. \
+Phone failure modes (phone errors: residual biases, ±2 g accelerometer, 3 % soft iron, \
+magnetometer 35 ms late; feed the raw log to `orient fuse` without --cal): \
+gait-pocket = 2 min walk at 1.9 steps/s with four 90°/180° turns, the phone in a trouser pocket \
+(thigh ±30°); gait-swinging = the same walk, the phone in a hand swinging ±35° on a 0.6 m arm; \
+running = 2 min run at 2.8 steps/s (−1 g flight, +1.6 g stance), phone in the hand, the \
+accelerometer clips at 2 g; attached-magnet = 2 min of random rotation, a magnet fixed to the \
+phone (44 µT, sensor frame) from 40 s on. \
 Or a TOML configuration (see crates/orient-sim/sim.example.toml, or --print-config).";
 
 /// Arguments of `orient simulate`.

@@ -17,8 +17,10 @@
 //! | [`rotations`] | constant-rate rotations about each body axis |
 //! | [`random`] | random smooth 3-D motion with band-limited angular rate and acceleration |
 //! | [`vehicle`] | a car that accelerates, cruises and makes coordinated turns |
+//! | [`gait`] | a pedestrian walking or running, the sensor in a pocket or a swinging hand |
 //! | [`segmented`] | the piecewise single-axis rotations the first three are made of |
 
+pub mod gait;
 pub mod multipose;
 pub mod poses;
 pub mod random;
@@ -66,6 +68,55 @@ pub trait Trajectory: Send + Sync {
     fn duration_s(&self) -> f64;
     /// The true state at time `t_s`.
     fn state(&self, t_s: f64) -> MotionState;
+}
+
+/// The position as the integral of a smooth velocity `v(t)`: 5-point Gauss–Legendre quadrature
+/// (exact for polynomials of degree 9; Abramowitz & Stegun 25.4.30) between checkpoints
+/// 0.1 s apart, so a query integrates at most 0.1 s from the nearest stored position.
+#[derive(Clone, Debug, Default)]
+pub(crate) struct PathIntegral {
+    checkpoints: Vec<Vector3<f64>>,
+}
+
+/// Gauss–Legendre nodes and weights on [−1, 1] (Abramowitz & Stegun 25.4.30).
+const GL5: [(f64, f64); 5] = [
+    (0.0, 0.568_888_888_888_888_9),
+    (-0.538_469_310_105_683, 0.478_628_670_499_366_5),
+    (0.538_469_310_105_683, 0.478_628_670_499_366_5),
+    (-0.906_179_845_938_664, 0.236_926_885_056_189_1),
+    (0.906_179_845_938_664, 0.236_926_885_056_189_1),
+];
+
+impl PathIntegral {
+    const STEP_S: f64 = 0.1;
+
+    /// Stores the positions (from the origin at t = 0) every 0.1 s up to `duration_s`.
+    pub(crate) fn new(duration_s: f64, vel: impl Fn(f64) -> Vector3<f64>) -> Self {
+        let n = (duration_s / Self::STEP_S).ceil() as usize + 1;
+        let mut p = Vector3::zeros();
+        let mut checkpoints = Vec::with_capacity(n + 1);
+        checkpoints.push(p);
+        for i in 0..n {
+            let t0 = i as f64 * Self::STEP_S;
+            p += Self::integral(t0, t0 + Self::STEP_S, &vel);
+            checkpoints.push(p);
+        }
+        Self { checkpoints }
+    }
+
+    fn integral(a: f64, b: f64, vel: &impl Fn(f64) -> Vector3<f64>) -> Vector3<f64> {
+        let (m, h) = (0.5 * (a + b), 0.5 * (b - a));
+        GL5.iter()
+            .map(|&(x, w)| vel(m + h * x) * w)
+            .sum::<Vector3<f64>>()
+            * h
+    }
+
+    /// The position at `t_s ≥ 0` for the same velocity the checkpoints were built with.
+    pub(crate) fn position(&self, t_s: f64, vel: impl Fn(f64) -> Vector3<f64>) -> Vector3<f64> {
+        let i = ((t_s / Self::STEP_S).floor() as usize).min(self.checkpoints.len() - 1);
+        self.checkpoints[i] + Self::integral(i as f64 * Self::STEP_S, t_s, &vel)
+    }
 }
 
 impl<T: Trajectory + ?Sized> Trajectory for Box<T> {

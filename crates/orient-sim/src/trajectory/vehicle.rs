@@ -5,8 +5,8 @@
 //! `v (cos ψ, sin ψ, 0)` in the earth frame (heading about the earth z axis, measured from the
 //! earth x axis: from north towards east in NED, from east towards north in ENU), so the
 //! acceleration is exactly `v̇ f + v ψ̇ f⊥` (tangential plus centripetal) and the position is
-//! the integral of the velocity, evaluated with 5-point Gauss–Legendre quadrature between
-//! checkpoints 0.1 s apart (exact to rounding for these smooth profiles).
+//! the integral of the velocity ([`PathIntegral`]: 5-point Gauss–Legendre quadrature between
+//! checkpoints 0.1 s apart, exact to rounding for these smooth profiles).
 //!
 //! The attitude is `q = R_z(ψ) R_x(φ)` with pitch zero. In a **coordinated** turn the sensor
 //! banks so that the specific force has no lateral component (as an aircraft does):
@@ -15,7 +15,7 @@
 //! centripetal acceleration sideways. The body rate is the analytic
 //! `ω = R_x(φ)ᵀ ẑ ψ̇ + x̂ φ̇`.
 
-use super::{MotionState, Trajectory};
+use super::{MotionState, PathIntegral, Trajectory};
 use crate::earth::EarthModel;
 use crate::error::SimError;
 use crate::profile::Profile;
@@ -73,18 +73,8 @@ pub struct Vehicle {
     /// `k` in `φ = atan(k a_lat)`, 0 when not coordinated.
     bank_gain: f64,
     duration_s: f64,
-    checkpoints: Vec<Vector3<f64>>,
+    path: PathIntegral,
 }
-
-const CHECKPOINT_S: f64 = 0.1;
-/// Gauss–Legendre nodes and weights on [−1, 1] (Abramowitz & Stegun 25.4.30).
-const GL5: [(f64, f64); 5] = [
-    (0.0, 0.568_888_888_888_888_9),
-    (-0.538_469_310_105_683, 0.478_628_670_499_366_5),
-    (0.538_469_310_105_683, 0.478_628_670_499_366_5),
-    (-0.906_179_845_938_664, 0.236_926_885_056_189_1),
-    (0.906_179_845_938_664, 0.236_926_885_056_189_1),
-];
 
 impl Vehicle {
     /// Builds the trajectory for the given earth model (gravity and up direction).
@@ -141,18 +131,9 @@ impl Vehicle {
             speed,
             heading,
             bank_gain,
-            checkpoints: Vec::new(),
+            path: PathIntegral::default(),
         };
-        let n = (me.duration_s / CHECKPOINT_S).ceil() as usize + 1;
-        let mut p = Vector3::zeros();
-        let mut cps = Vec::with_capacity(n + 1);
-        cps.push(p);
-        for i in 0..n {
-            let t0 = i as f64 * CHECKPOINT_S;
-            p += me.integral_of_velocity(t0, t0 + CHECKPOINT_S);
-            cps.push(p);
-        }
-        me.checkpoints = cps;
+        me.path = PathIntegral::new(me.duration_s, |t| me.velocity(t));
         Ok(me)
     }
 
@@ -160,14 +141,6 @@ impl Vehicle {
         let v = self.speed.eval(t).vel;
         let (s, c) = self.heading.eval(t).pos.sin_cos();
         Vector3::new(v * c, v * s, 0.0)
-    }
-
-    fn integral_of_velocity(&self, a: f64, b: f64) -> Vector3<f64> {
-        let (m, h) = (0.5 * (a + b), 0.5 * (b - a));
-        GL5.iter()
-            .map(|&(x, w)| self.velocity(m + h * x) * w)
-            .sum::<Vector3<f64>>()
-            * h
     }
 }
 
@@ -192,9 +165,7 @@ impl Trajectory for Vehicle {
         let q = UnitQuaternion::from_axis_angle(&Vector3::z_axis(), hd.pos) * q_roll;
         let rate =
             q_roll.inverse() * Vector3::new(0.0, 0.0, hd.vel) + Vector3::new(phi_dot, 0.0, 0.0);
-        let i = ((t / CHECKPOINT_S).floor() as usize).min(self.checkpoints.len() - 1);
-        let t_i = i as f64 * CHECKPOINT_S;
-        let pos = self.checkpoints[i] + self.integral_of_velocity(t_i, t);
+        let pos = self.path.position(t, |t| self.velocity(t));
         MotionState {
             q,
             rate_rad_s: rate,
