@@ -1,0 +1,291 @@
+//! Issue 9, item 8: the default EKF on orient-sim's phone failure modes — walking with the
+//! phone in a pocket or a swinging hand, running with a clipping ±2 g accelerometer, and a
+//! magnet attached to the phone — with the phone preset's errors (residual gyro and
+//! accelerometer biases, 3 % soft iron, a magnetometer 35 ms behind the gyro). The raw output
+//! is fed as it is, as a phone app would.
+//!
+//! The bounds are regression guards set from the measured values (about 1.5 × the worst of
+//! three seeds, rounded up; shares: the worst seed minus a margin), and every run prints what
+//! the filter reaches. Where the reported σ cover less than 90 % of the samples the covariance
+//! is overconfident there; the comments at the bounds say where.
+
+use orient_core::filter::OrientationFilter;
+use orient_filters::ekf::{Ekf, EkfSettings};
+use orient_sim::{SimConfig, Simulation};
+
+const SEEDS: [u64; 3] = [1, 2, 3];
+
+/// What one run reaches, scored from `from_s` on.
+#[derive(Clone, Copy, Debug)]
+struct Stats {
+    incl_rms_deg: f64,
+    heading_rms_deg: f64,
+    /// Share of samples with the inclination error ≤ 3 σ_tilt.
+    tilt_in: f64,
+    /// Share of samples with |heading error| ≤ 3 σ_heading.
+    heading_in: f64,
+    /// Share of samples with both.
+    both_in: f64,
+    /// The online magnetometer delay at the end, ms.
+    delay_ms: f64,
+}
+
+/// (heading, inclination) error, rad, of an estimate against the truth (both sensor → NED):
+/// `e = q q_ref⁻¹`, heading `2 atan|e_z / e_w|`, inclination `2 acos √(e_w² + e_z²)` (the
+/// BROAD metrics, Laidig et al. 2021).
+fn errors(q: &nalgebra::UnitQuaternion<f64>, q_ref: &nalgebra::UnitQuaternion<f64>) -> (f64, f64) {
+    let e = (q * q_ref.inverse()).into_inner();
+    let (w, z) = (e.w, e.k);
+    (
+        2.0 * (z / w).abs().atan(),
+        2.0 * (w * w + z * z).sqrt().min(1.0).acos(),
+    )
+}
+
+/// One scored sample: heading and inclination error (rad), whether it carries a magnetometer
+/// reading and whether the filter flagged the field as disturbed.
+#[derive(Clone, Copy, Debug)]
+struct Scored {
+    heading: f64,
+    incl: f64,
+    has_mag: bool,
+    mag_disturbed: bool,
+}
+
+/// Runs the default EKF over the scenario; also returns the scored samples (from `from_s`
+/// on). Panics on any non-finite output.
+fn run(cfg: &SimConfig, from_s: f64) -> (Stats, Vec<Scored>) {
+    let sim = Simulation::new(cfg.clone()).expect("scenario builds");
+    let mut f = Ekf::<f64>::new(EkfSettings::default());
+    let (mut si, mut sh, mut n) = (0.0, 0.0, 0usize);
+    let (mut tilt_in, mut heading_in, mut both_in) = (0usize, 0usize, 0usize);
+    let mut scored = Vec::new();
+    for s in sim.samples() {
+        let e = f.update(&s.raw);
+        let c = e.q.quaternion().coords;
+        assert!(c.iter().all(|x| x.is_finite()), "NaN at {}", s.truth.t_s);
+        let sig = e.sigma_tilt_heading.expect("the EKF reports σ");
+        assert!(
+            sig.iter().all(|x| x.is_finite()),
+            "σ NaN at {}",
+            s.truth.t_s
+        );
+        assert!(f.mag_delay_s().is_finite());
+        if s.truth.t_s < from_s {
+            continue;
+        }
+        let (h, i) = errors(&e.q, &s.truth.q);
+        si += i * i;
+        sh += h * h;
+        n += 1;
+        let (ti, hi) = (i <= 3.0 * sig.x, h <= 3.0 * sig.y);
+        tilt_in += usize::from(ti);
+        heading_in += usize::from(hi);
+        both_in += usize::from(ti && hi);
+        scored.push(Scored {
+            heading: h,
+            incl: i,
+            has_mag: s.raw.mag.is_some(),
+            mag_disturbed: e.flags.mag_disturbed,
+        });
+    }
+    let m = n as f64;
+    let stats = Stats {
+        incl_rms_deg: (si / m).sqrt().to_degrees(),
+        heading_rms_deg: (sh / m).sqrt().to_degrees(),
+        tilt_in: tilt_in as f64 / m,
+        heading_in: heading_in as f64 / m,
+        both_in: both_in as f64 / m,
+        delay_ms: f.mag_delay_s() * 1e3,
+    };
+    (stats, scored)
+}
+
+/// RMS in degrees of a series in rad.
+fn rms_deg(v: impl Iterator<Item = f64>) -> f64 {
+    let (s, n) = v.fold((0.0, 0usize), |(s, n), x| (s + x * x, n + 1));
+    (s / n as f64).sqrt().to_degrees()
+}
+
+/// Upper bounds on the RMS errors and lower bounds on the 3σ shares.
+struct Bounds {
+    incl_rms_deg: f64,
+    heading_rms_deg: f64,
+    tilt_in: f64,
+    heading_in: f64,
+    /// Range the final online delay must end in, ms.
+    delay_ms: (f64, f64),
+}
+
+fn scenario_seeds(name: &str, from_s: f64, b: &Bounds) -> Vec<Stats> {
+    println!(
+        "{name} (scored from {from_s} s): seed | incl RMS ° | heading RMS ° | 3σ tilt / heading \
+         / both % | final delay ms"
+    );
+    let mut out = Vec::new();
+    for seed in SEEDS {
+        let mut cfg = SimConfig::scenario(name).expect("scenario");
+        cfg.seed = seed;
+        let (s, _) = run(&cfg, from_s);
+        println!(
+            "{name} | {seed} | {:.3} | {:.3} | {:.1} / {:.1} / {:.1} | {:.1}",
+            s.incl_rms_deg,
+            s.heading_rms_deg,
+            100.0 * s.tilt_in,
+            100.0 * s.heading_in,
+            100.0 * s.both_in,
+            s.delay_ms
+        );
+        out.push(s);
+    }
+    for s in &out {
+        assert!(s.incl_rms_deg < b.incl_rms_deg, "{name}: {s:?}");
+        assert!(s.heading_rms_deg < b.heading_rms_deg, "{name}: {s:?}");
+        assert!(s.tilt_in >= b.tilt_in, "{name}: {s:?}");
+        assert!(s.heading_in >= b.heading_in, "{name}: {s:?}");
+        assert!(
+            s.delay_ms >= b.delay_ms.0 && s.delay_ms <= b.delay_ms.1,
+            "{name}: {s:?}"
+        );
+    }
+    out
+}
+
+/// The simulated magnetometer delay, ms.
+fn true_delay_ms(name: &str) -> f64 {
+    SimConfig::scenario(name).unwrap().imu.mag.delay_s * 1e3
+}
+
+#[test]
+fn walking_with_the_phone_in_a_pocket() {
+    let d = true_delay_ms("gait-pocket");
+    scenario_seeds(
+        "gait-pocket",
+        2.0,
+        &Bounds {
+            // Measured (seeds 1–3): inclination 2.23 / 2.24 / 2.22° (the residual accelerometer
+            // bias across gravity, ≈ 0.46 m/s² in this mounting, is up to 2.7° of tilt no filter
+            // can tell from a real one), heading 2.82 / 2.83 / 2.88°, 3σ tilt 93.5 / 93.3 / 93.3 %,
+            // heading 100 %, delay 39.1–39.2 ms (true 35).
+            incl_rms_deg: 3.4,
+            heading_rms_deg: 4.4,
+            tilt_in: 0.90,
+            heading_in: 0.97,
+            delay_ms: (d - 10.0, d + 10.0),
+        },
+    );
+}
+
+#[test]
+fn walking_with_the_phone_in_a_swinging_hand() {
+    let d = true_delay_ms("gait-swinging");
+    scenario_seeds(
+        "gait-swinging",
+        2.0,
+        &Bounds {
+            // Measured (seeds 1–3): inclination 1.90 / 1.89 / 1.97°, heading 2.90 / 2.92 /
+            // 2.92°, 3σ tilt 99.8 / 99.7 / 99.7 %, heading 95.5 %, delay 37.6–38.2 ms (true 35).
+            incl_rms_deg: 3.0,
+            heading_rms_deg: 4.4,
+            tilt_in: 0.97,
+            heading_in: 0.92,
+            delay_ms: (d - 10.0, d + 10.0),
+        },
+    );
+}
+
+#[test]
+fn running_with_a_clipping_accelerometer() {
+    let d = true_delay_ms("running");
+    let clipped = scenario_seeds(
+        "running",
+        2.0,
+        &Bounds {
+            // Measured (seeds 1–3): inclination 3.62 / 3.57 / 3.53°, heading 2.75 / 2.66 /
+            // 2.71°, 3σ heading 96.0 / 95.5 / 95.5 %, delay 38.2–38.5 ms (true 35).
+            // OVERCONFIDENT: the reported σ_tilt covers the inclination error on only
+            // 73.0 / 74.6 / 75.3 % of the samples (target ≥ 90 %); the accelerometer clips at
+            // 2 g on about a quarter of the samples, and the clipping is the cause: with a ±16 g
+            // accelerometer seed 1 reaches 2.54° and 93.8 % (printed below).
+            incl_rms_deg: 5.5,
+            heading_rms_deg: 4.2,
+            tilt_in: 0.70,
+            heading_in: 0.92,
+            delay_ms: (d - 10.0, d + 10.0),
+        },
+    );
+    // The same run with an unclipped (±16 g) accelerometer, to show what the clipping costs.
+    let mut cfg = SimConfig::scenario("running").unwrap();
+    cfg.imu.accel.noise.output.saturation_raw = Some(16.0 * orient_core::STANDARD_GRAVITY);
+    let (s, _) = run(&cfg, 2.0);
+    println!(
+        "running | 1, ±16 g accelerometer: inclination RMS {:.3}° (clipped {:.3}°), heading RMS \
+         {:.3}°, 3σ tilt / heading {:.1} / {:.1} %",
+        s.incl_rms_deg,
+        clipped[0].incl_rms_deg,
+        s.heading_rms_deg,
+        100.0 * s.tilt_in,
+        100.0 * s.heading_in
+    );
+}
+
+#[test]
+fn a_magnet_attached_to_the_phone() {
+    let name = "attached-magnet";
+    let from_s = 5.0;
+    let start = SimConfig::scenario(name).unwrap().disturbances[0].start_s;
+    let with = scenario_seeds(
+        name,
+        from_s,
+        &Bounds {
+            // Measured (seeds 1–3): inclination 2.25 / 2.35 / 2.09°, heading 1.93 / 2.88 /
+            // 2.25°, 3σ tilt 97.5 / 93.7 / 97.3 %, heading 100 / 97.9 / 100 %.
+            incl_rms_deg: 3.6,
+            heading_rms_deg: 4.4,
+            tilt_in: 0.90,
+            heading_in: 0.95,
+            // The field is rejected while the magnet is on, so the delay keeps what it learnt
+            // in the first 40 s (35–48 ms measured); no claim beyond the estimator's bounds.
+            delay_ms: (-20.0, 100.0),
+        },
+    );
+    for (seed, w) in SEEDS.into_iter().zip(&with) {
+        let mut cfg = SimConfig::scenario(name).unwrap();
+        cfg.seed = seed;
+        let (_, with_magnet) = run(&cfg, from_s);
+        cfg.disturbances.clear();
+        let (without, no_magnet) = run(&cfg, from_s);
+        // Over the magnet's time only.
+        let skip = ((start - from_s) * cfg.rate_hz).round() as usize;
+        let (wm, nm) = (&with_magnet[skip..], &no_magnet[skip..]);
+        let (rw, ro) = (
+            rms_deg(wm.iter().map(|s| s.incl)),
+            rms_deg(nm.iter().map(|s| s.incl)),
+        );
+        let worst = wm
+            .iter()
+            .zip(nm)
+            .map(|(a, b)| (a.incl - b.incl).abs())
+            .fold(0.0f64, f64::max)
+            .to_degrees();
+        let last_20 = wm.len() - (20.0 * cfg.rate_hz) as usize;
+        let with_mag = wm.iter().filter(|s| s.has_mag);
+        let flagged =
+            with_mag.clone().filter(|s| s.mag_disturbed).count() as f64 / with_mag.count() as f64;
+        println!(
+            "{name} | {seed}: from {start} s on, inclination RMS {rw:.3}° with the magnet, \
+             {ro:.3}° without (largest per-sample difference {worst:.3}°); heading RMS {:.2}° \
+             with ({:.2}° over the last 20 s), {:.2}° without ({:.2}°); field flagged disturbed \
+             on {:.1} % of the magnetometer samples; whole-run heading RMS {:.2}° with, {:.2}° \
+             without",
+            rms_deg(wm.iter().map(|s| s.heading)),
+            rms_deg(wm[last_20..].iter().map(|s| s.heading)),
+            rms_deg(nm.iter().map(|s| s.heading)),
+            rms_deg(nm[last_20..].iter().map(|s| s.heading)),
+            100.0 * flagged,
+            w.heading_rms_deg,
+            without.heading_rms_deg
+        );
+        assert!((rw - ro).abs() < 0.5, "{name} seed {seed}: {rw} vs {ro}");
+    }
+}
