@@ -5,7 +5,7 @@
 //! `v (cos ψ, sin ψ, 0)` in the earth frame (heading about the earth z axis, measured from the
 //! earth x axis: from north towards east in NED, from east towards north in ENU), so the
 //! acceleration is exactly `v̇ f + v ψ̇ f⊥` (tangential plus centripetal) and the position is
-//! the integral of the velocity ([`PathIntegral`]: 5-point Gauss–Legendre quadrature between
+//! the integral of the velocity (5-point Gauss–Legendre quadrature between
 //! checkpoints 0.1 s apart, exact to rounding for these smooth profiles).
 //!
 //! The attitude is `q = R_z(ψ) R_x(φ)` with pitch zero. In a **coordinated** turn the sensor
