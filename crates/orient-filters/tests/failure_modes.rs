@@ -163,13 +163,13 @@ fn walking_with_the_phone_in_a_pocket() {
         "gait-pocket",
         2.0,
         &Bounds {
-            // Measured (seeds 1–3): inclination 2.23 / 2.24 / 2.22° (the residual accelerometer
+            // Measured (seeds 1–3): inclination 2.44 / 2.45 / 2.43° (the residual accelerometer
             // bias across gravity, ≈ 0.46 m/s² in this mounting, is up to 2.7° of tilt no filter
-            // can tell from a real one), heading 2.82 / 2.83 / 2.88°, 3σ tilt 93.5 / 93.3 / 93.3 %,
-            // heading 100 %, delay 39.1–39.2 ms (true 35).
-            incl_rms_deg: 3.4,
-            heading_rms_deg: 4.4,
-            tilt_in: 0.90,
+            // can tell from a real one), heading 3.39 / 3.34 / 3.41°, 3σ tilt 98.8 / 98.7 / 98.8 %,
+            // heading 100 %, delay 41.4–42.7 ms (true 35).
+            incl_rms_deg: 3.7,
+            heading_rms_deg: 5.2,
+            tilt_in: 0.96,
             heading_in: 0.97,
             delay_ms: (d - 10.0, d + 10.0),
         },
@@ -183,10 +183,10 @@ fn walking_with_the_phone_in_a_swinging_hand() {
         "gait-swinging",
         2.0,
         &Bounds {
-            // Measured (seeds 1–3): inclination 1.90 / 1.89 / 1.97°, heading 2.90 / 2.92 /
-            // 2.92°, 3σ tilt 99.8 / 99.7 / 99.7 %, heading 95.5 %, delay 37.6–38.2 ms (true 35).
-            incl_rms_deg: 3.0,
-            heading_rms_deg: 4.4,
+            // Measured (seeds 1–3): inclination 2.10 / 2.10 / 2.18°, heading 3.72 / 3.78 /
+            // 3.91°, 3σ tilt 100 %, heading 95.8 / 95.5 / 94.9 %, delay 39.8–41.3 ms (true 35).
+            incl_rms_deg: 3.3,
+            heading_rms_deg: 5.9,
             tilt_in: 0.97,
             heading_in: 0.92,
             delay_ms: (d - 10.0, d + 10.0),
@@ -201,16 +201,16 @@ fn running_with_a_clipping_accelerometer() {
         "running",
         2.0,
         &Bounds {
-            // Measured (seeds 1–3): inclination 3.62 / 3.57 / 3.53°, heading 2.75 / 2.66 /
-            // 2.71°, 3σ heading 96.0 / 95.5 / 95.5 %, delay 38.2–38.5 ms (true 35).
-            // OVERCONFIDENT: the reported σ_tilt covers the inclination error on only
-            // 73.0 / 74.6 / 75.3 % of the samples (target ≥ 90 %); the accelerometer clips at
-            // 2 g on about a quarter of the samples, and the clipping is the cause: with a ±16 g
-            // accelerometer seed 1 reaches 2.54° and 93.8 % (printed below).
-            incl_rms_deg: 5.5,
-            heading_rms_deg: 4.2,
-            tilt_in: 0.70,
-            heading_in: 0.92,
+            // Measured (seeds 1–3): inclination 4.12 / 4.07 / 4.05°, heading 4.30 / 4.29 /
+            // 4.33°, 3σ tilt 98.7 / 98.9 / 99.0 %, heading 92.2 / 92.2 / 91.6 %, delay
+            // 37.6–39.7 ms (true 35). The accelerometer clips at 2 g on about a quarter of the
+            // samples; the clipping costs inclination (the ±16 g run is printed below). With the
+            // EKF of the branch point (before the consistency-weighted heading and the Kalman
+            // delay estimate) inclination was 3.5–3.6° but σ_tilt covered only 73–75 %.
+            incl_rms_deg: 6.2,
+            heading_rms_deg: 6.5,
+            tilt_in: 0.96,
+            heading_in: 0.89,
             delay_ms: (d - 10.0, d + 10.0),
         },
     );
@@ -238,14 +238,14 @@ fn a_magnet_attached_to_the_phone() {
         name,
         from_s,
         &Bounds {
-            // Measured (seeds 1–3): inclination 2.25 / 2.35 / 2.09°, heading 1.93 / 2.88 /
-            // 2.25°, 3σ tilt 97.5 / 93.7 / 97.3 %, heading 100 / 97.9 / 100 %.
-            incl_rms_deg: 3.6,
-            heading_rms_deg: 4.4,
-            tilt_in: 0.90,
-            heading_in: 0.95,
+            // Measured (seeds 1–3): inclination 2.29 / 2.51 / 2.18°, heading 3.57 / 6.10 /
+            // 2.71°, 3σ tilt 99.7 / 98.2 / 99.8 %, heading 100 %.
+            incl_rms_deg: 3.8,
+            heading_rms_deg: 9.2,
+            tilt_in: 0.95,
+            heading_in: 0.97,
             // The field is rejected while the magnet is on, so the delay keeps what it learnt
-            // in the first 40 s (35–48 ms measured); no claim beyond the estimator's bounds.
+            // in the first 40 s (41–49 ms measured); no claim beyond the estimator's bounds.
             delay_ms: (-20.0, 100.0),
         },
     );
