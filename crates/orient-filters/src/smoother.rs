@@ -38,7 +38,15 @@ pub struct RtsSmoother<T: Real> {
     /// samples and the velocity fixes (with the index of the sample they precede) are kept:
     /// [`Self::finish`] runs the forward pass again with the delay the first pass ended on,
     /// so that the whole log is smoothed with the delay learnt from the log itself.
-    replay: Option<(Vec<ImuSample<T>>, Vec<(usize, f64, Vector3<T>)>)>,
+    replay: Option<Replay<T>>,
+}
+
+/// What [`RtsSmoother::finish`] needs to run the forward pass again.
+#[derive(Clone, Debug, Default)]
+struct Replay<T: Real> {
+    samples: Vec<ImuSample<T>>,
+    /// Velocity fixes: (index of the sample they precede, time s, earth-frame velocity m/s).
+    aids: Vec<(usize, f64, Vector3<T>)>,
 }
 
 impl<T: Real> RtsSmoother<T> {
@@ -49,10 +57,10 @@ impl<T: Real> RtsSmoother<T> {
             records: Vec::new(),
             forward: Vec::new(),
             acc: Vec::new(),
-            replay: settings
-                .mag_delay_s
-                .is_nan()
-                .then(|| (Vec::new(), Vec::new())),
+            replay: settings.mag_delay_s.is_nan().then(|| Replay {
+                samples: Vec::new(),
+                aids: Vec::new(),
+            }),
         }
     }
 
@@ -63,8 +71,8 @@ impl<T: Real> RtsSmoother<T> {
         self.records.push(rec);
         self.forward.push(e);
         self.acc.push(sample.acc);
-        if let Some((samples, _)) = self.replay.as_mut() {
-            samples.push(*sample);
+        if let Some(r) = self.replay.as_mut() {
+            r.samples.push(*sample);
         }
         e
     }
@@ -74,8 +82,8 @@ impl<T: Real> RtsSmoother<T> {
     pub fn aid_velocity(&mut self, t_s: f64, v_earth_m_s: Vector3<T>) {
         self.ekf.aid_velocity(t_s, v_earth_m_s);
         let next = self.records.len();
-        if let Some((_, aids)) = self.replay.as_mut() {
-            aids.push((next, t_s, v_earth_m_s));
+        if let Some(r) = self.replay.as_mut() {
+            r.aids.push((next, t_s, v_earth_m_s));
         }
     }
 
@@ -87,7 +95,7 @@ impl<T: Real> RtsSmoother<T> {
     /// Runs the backward pass and returns one smoothed estimate per pushed sample. Flags are
     /// those of the forward pass.
     pub fn finish(mut self) -> Vec<Estimate<T>> {
-        if let Some((samples, aids)) = self.replay.take() {
+        if let Some(Replay { samples, aids }) = self.replay.take() {
             let mut settings = *self.ekf.settings();
             settings.mag_delay_s = self.ekf.mag_delay_s().f64();
             let mut again = Self::new(settings);
