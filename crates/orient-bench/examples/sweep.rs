@@ -11,7 +11,8 @@
 //! run on all cores. `--trials` prints the per-trial rows of every combination.
 
 use nalgebra::UnitQuaternion;
-use orient_bench::broad::sample_errors;
+use nalgebra::Vector2;
+use orient_bench::broad::evaluate_with_sigma;
 use orient_bench::settings_override;
 use orient_bench::trial::{Trial, trial_files};
 use orient_core::filter::OrientationFilter;
@@ -34,35 +35,14 @@ struct Score {
     delay_ms: f64,
 }
 
-fn score(trial: &Trial, q: &[UnitQuaternion<f64>], sig: &[(f64, f64)]) -> Score {
-    let (mut st, mut sh, mut si, mut n, mut ch, mut ct) = (0.0, 0.0, 0.0, 0usize, 0usize, 0usize);
-    for k in 0..q.len() {
-        let Some(r) = trial.q_ref[k] else { continue };
-        if !trial.movement[k] {
-            continue;
-        }
-        let (t, h, i) = sample_errors(&q[k], &r);
-        if !(t.is_finite() && h.is_finite() && i.is_finite()) {
-            continue;
-        }
-        st += t * t;
-        sh += h * h;
-        si += i * i;
-        n += 1;
-        if h <= 3.0 * sig[k].1 {
-            ch += 1;
-        }
-        if i <= 3.0 * sig[k].0 {
-            ct += 1;
-        }
-    }
-    let rm = |s: f64| (s / n.max(1) as f64).sqrt().to_degrees();
+fn score(trial: &Trial, q: &[UnitQuaternion<f64>], sig: &[Option<Vector2<f64>>]) -> Score {
+    let e = evaluate_with_sigma(trial, q, sig).expect("one estimate per sample");
     Score {
-        total: rm(st),
-        heading: rm(sh),
-        incl: rm(si),
-        cons_h: ch as f64 / n.max(1) as f64,
-        cons_t: ct as f64 / n.max(1) as f64,
+        total: e.total_deg,
+        heading: e.heading_deg,
+        incl: e.inclination_deg,
+        cons_h: e.heading_within_3sigma.unwrap_or(f64::NAN),
+        cons_t: e.tilt_within_3sigma.unwrap_or(f64::NAN),
         delay_ms: f64::NAN,
     }
 }
@@ -72,8 +52,7 @@ fn run(trial: &Trial, s: EkfSettings, smoothed: bool) -> Score {
     let mut sig = Vec::with_capacity(trial.samples.len());
     let push = |e: &orient_core::filter::Estimate<f64>, q: &mut Vec<_>, sig: &mut Vec<_>| {
         q.push(EarthFrame::Enu.convert(e.frame, &e.q));
-        let st = e.sigma_tilt_heading.unwrap_or_default();
-        sig.push((st.x, st.y));
+        sig.push(e.sigma_tilt_heading);
     };
     if smoothed {
         for e in smooth(s, &trial.samples) {

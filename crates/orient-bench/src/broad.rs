@@ -382,15 +382,7 @@ pub fn run_filter(
     filter: &mut dyn OrientationFilter<f64>,
     trial: &Trial,
 ) -> Vec<UnitQuaternion<f64>> {
-    filter.reset();
-    trial
-        .samples
-        .iter()
-        .map(|s| {
-            let e = filter.update(s);
-            EarthFrame::Enu.convert(e.frame, &e.q)
-        })
-        .collect()
+    run_filter_with_sigma(filter, trial).0
 }
 
 #[cfg(test)]
