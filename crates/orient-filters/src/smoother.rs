@@ -20,7 +20,8 @@
 //! from the future samples.
 
 use crate::ekf::{
-    Ekf, EkfSettings, Mat6, StepRecord, Vec6, reported_cov, sigma_rpy, sigma_tilt_heading,
+    Ekf, EkfSettings, Mat6, StepRecord, Vec6, floors, reported_att_cov, sigma_rpy,
+    sigma_tilt_heading,
 };
 use alloc::vec::Vec;
 use nalgebra::{UnitQuaternion, Vector3};
@@ -87,6 +88,12 @@ impl<T: Real> RtsSmoother<T> {
         }
     }
 
+    /// The magnetometer delay the forward filter uses now, s (its online estimate when
+    /// [`EkfSettings::mag_delay_s`] is NaN; [`Self::finish`] smooths with the final one).
+    pub fn mag_delay_s(&self) -> T {
+        self.ekf.mag_delay_s()
+    }
+
     /// The forward (causal) estimates so far.
     pub fn forward(&self) -> &[Estimate<T>] {
         &self.forward
@@ -110,6 +117,7 @@ impl<T: Real> RtsSmoother<T> {
         }
         let n = self.records.len();
         let settings = *self.ekf.settings();
+        let fl = floors(&settings);
         let g_up = settings.frame.up::<T>() * T::c(settings.gravity_m_s2);
         let mut out = self.forward;
         if n == 0 {
@@ -143,7 +151,7 @@ impl<T: Real> RtsSmoother<T> {
                 let rot = q_s.to_rotation_matrix().into_inner();
                 e.q = q_s;
                 e.gyro_bias = Some(b_s);
-                let reported = reported_cov(&p_s, &settings);
+                let reported = reported_att_cov(&p_s, T::c(fl.0), T::c(fl.1));
                 e.sigma_rpy = Some(sigma_rpy(&rot, &reported));
                 e.sigma_tilt_heading = Some(sigma_tilt_heading(&reported));
                 e.lin_acc_earth = rot * self.acc[k] - g_up;

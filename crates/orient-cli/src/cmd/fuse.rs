@@ -493,11 +493,14 @@ pub fn run(a: Args) -> Result<()> {
         );
     }
     let aid_frame = aid_frame.filter(|_| a.filter == "ekf" && !a.no_mag);
-    // The EKF itself (not behind the trait) when velocity fixes aid it.
-    let mut aided_ekf = match aid_frame {
-        Some(_) if !a.smooth => Some(orient_filters::ekf::Ekf::<f64>::new(choice.ekf_settings()?)),
-        _ => None,
+    // The EKF itself (not behind the trait): velocity fixes aid it, and it reports the
+    // magnetometer delay it estimated.
+    let mut aided_ekf = if a.filter == "ekf" && !a.smooth {
+        Some(orient_filters::ekf::Ekf::<f64>::new(choice.ekf_settings()?))
+    } else {
+        None
     };
+    let mut delay_s: Option<f64> = None;
     let mut fixes = 0usize;
     let mut units = UnitCheck::default();
     let mut out = EstimateWriter::create(&a.output, frame)?;
@@ -530,6 +533,7 @@ pub fn run(a: Args) -> Result<()> {
             meta.push((rec.sample.t_s, rec.ref_q, rec.movement));
             prog.tick();
         }
+        delay_s = Some(smoother.mag_delay_s());
         for (e, (t, r, m)) in smoother.finish().iter().zip(&meta) {
             out.write(*t, e)?;
             score.add(e, r.as_ref(), *m, ref_frame);
@@ -559,6 +563,9 @@ pub fn run(a: Args) -> Result<()> {
         }
     }
     prog.finish();
+    if let Some(ekf) = aided_ekf.as_ref() {
+        delay_s = Some(ekf.mag_delay_s());
+    }
     if score.rows == 0 {
         bail!("{}: no data rows (only a header)", a.input.display());
     }
@@ -570,6 +577,18 @@ pub fn run(a: Args) -> Result<()> {
             "external aid: {fixes} velocity fixes ({} columns {})",
             f,
             super::simulate::velocity_columns(f).join(", ")
+        );
+    }
+    let settings = if a.smooth {
+        choice.smoother_settings()?
+    } else {
+        choice.ekf_settings()?
+    };
+    if let Some(d) = delay_s.filter(|_| !a.no_mag && settings.mag_delay_s.is_nan()) {
+        say!(
+            "magnetometer delay behind the gyro: {:.1} ms (estimated online from this log; \
+             `--set mag_delay_s=SECONDS` fixes it)",
+            d * 1e3
         );
     }
     say!(

@@ -85,7 +85,13 @@ struct Params<T: Real> {
     acc_var_density: T,
     acc_adapt_scale: T,
     acc_outlier: T,
-    acc_cons_window: T,
+    /// 1 / [`EkfSettings::acc_consistency_window_s`].
+    acc_cons_rate: T,
+    inv_g: T,
+    inv_acc_tau: T,
+    /// Reported-covariance floors: tilt variance per axis and heading variance, rad².
+    floor_tilt_var: T,
+    floor_heading_var: T,
     acc_cons_gain: T,
     mag_cons_gain: T,
     acc_gate: T,
@@ -142,7 +148,11 @@ impl<T: Real> Params<T> {
             acc_var_density: c(sq(s.acc_noise_deg_rt_hz * d2r)),
             acc_adapt_scale: c((s.acc_adapt_scale_g * s.gravity_m_s2).max(1e-9)),
             acc_outlier: c(s.acc_outlier_g * s.gravity_m_s2),
-            acc_cons_window: c(s.acc_consistency_window_s.max(1e-6)),
+            acc_cons_rate: c(1.0 / s.acc_consistency_window_s.max(1e-6)),
+            inv_g: c(1.0 / s.gravity_m_s2),
+            inv_acc_tau: c(1.0 / s.acc_lpf_tau_s.max(1e-9)),
+            floor_tilt_var: c(floors(s).0),
+            floor_heading_var: c(floors(s).1),
             acc_cons_gain: c(2.0 * s.acc_consistency_gain * s.acc_lpf_tau_s.max(0.0)),
             mag_cons_gain: c(2.0 * s.mag_consistency_gain * s.acc_lpf_tau_s.max(0.0)),
             acc_gate: c(s.acc_gate_g * s.gravity_m_s2),
@@ -508,8 +518,9 @@ impl<T: Real> Ekf<T> {
         // A single absurd field (a glitch: a quarter or four times the tracked reference
         // norm) is dropped before it reaches any state, the disturbance detector included.
         if let (Some(m), Some(rn)) = (mag, self.mag_ref.norm()) {
-            let n = m.norm();
-            if !(n < rn * T::c(MAG_OUTLIER_FACTOR) && n > rn / T::c(MAG_OUTLIER_FACTOR)) {
+            let n2 = m.norm_squared();
+            let (hi, lo) = (rn * T::c(MAG_OUTLIER_FACTOR), rn / T::c(MAG_OUTLIER_FACTOR));
+            if !(n2 < hi * hi && n2 > lo * lo) {
                 mag = None;
                 flags.mag_disturbed = true;
             }
@@ -622,7 +633,7 @@ impl<T: Real> Ekf<T> {
         // With an external aid, its linear acceleration is removed: what is left is −g.
         // A specific force beyond any plausible range (EkfSettings::acc_outlier_g) is a glitch:
         // it enters no state (low-pass, rest detector, tilt), the gyro alone propagates.
-        let acc_ok = s.acc.norm() < self.p.acc_outlier;
+        let acc_ok = s.acc.norm_squared() < self.p.acc_outlier * self.p.acc_outlier;
         if !acc_ok {
             flags.acc_rejected = true;
         }
@@ -662,9 +673,9 @@ impl<T: Real> Ekf<T> {
             // linear acceleration (and of the gyro error) the τ low-pass did not average out.
             let a3 = (alpha / T::c(3.0)).min(T::one());
             self.f_slow += (f_inst - self.f_slow) * a3;
-            let d = (self.f_lpf - self.f_slow) / self.p.g;
+            let d = (self.f_lpf - self.f_slow) * self.p.inv_g;
             let h2 = (d.x * d.x + d.y * d.y) * T::c(0.5);
-            let a = (dt / self.p.acc_cons_window).min(T::one());
+            let a = (dt * self.p.acc_cons_rate).min(T::one());
             self.acc_excess_var += (h2 - self.acc_excess_var) * a;
         }
         if self.settings.acc_lag_model {
@@ -724,8 +735,12 @@ impl<T: Real> Ekf<T> {
             flags.acc_rejected = true;
         }
         if use_acc && acc_ok && f_norm > T::c(0.1) * self.p.g {
-            let var = self.p.acc_var_density / dt_r;
-            let mult = (T::one() + adapt * adapt) * settle;
+            // The nominal density plus the accelerometer's measured inconsistency with the
+            // gyro (EkfSettings::acc_consistency_gain), per sample, de-weighted in sustained
+            // acceleration and sharpened while settling.
+            let var = (self.p.acc_var_density + self.p.acc_cons_gain * self.acc_excess_var) / dt_r
+                * (T::one() + adapt * adapt)
+                * settle;
             let z = self.f_lpf / f_norm;
             let w = omega.norm() / self.p.bias_motion_rate;
             let beta = T::one() / (T::one() + w * w);
@@ -747,7 +762,7 @@ impl<T: Real> Ekf<T> {
             } else {
                 beta
             };
-            self.update_tilt(&Vector2::new(z.x, z.y), var, mult, dt, dt_r, beta);
+            self.update_tilt(&Vector2::new(z.x, z.y), var, beta);
             for i in 0..2 {
                 if self.cov[(i, i)] < start_floor {
                     self.cov[(i, i)] = start_floor;
@@ -1013,7 +1028,7 @@ impl<T: Real> Ekf<T> {
             // bias (keeps the measurement model `δθ + J δb` exact for a constant bias).
             self.f_lpf = exp_small(&(dth + self.lag_j * db)) * self.f_lpf;
             self.f_lpf1 = exp_small(&(dth + self.lag_j1 * db)) * self.f_lpf1;
-            self.f_slow = exp_small(&(dth + self.lag_j * (db * T::c(3.0)))) * self.f_slow;
+            self.f_slow = dq * self.f_slow;
         } else {
             self.f_lpf = dq * self.f_lpf;
             self.f_lpf1 = dq * self.f_lpf1;
@@ -1026,10 +1041,8 @@ impl<T: Real> Ekf<T> {
     /// `r = [−s ε_y, s ε_x] + v` with `ε = δθ + J δb` (the lag model, `J = 0` when it is off)
     /// and `s` the sign of the earth z axis pointing up. `beta` scales the gain on the bias (1: optimal); the Joseph form
     /// `P ← (I − KH) P (I − KH)ᵀ + K R Kᵀ` keeps the covariance right for any gain.
-    /// `var` is the nominal per-sample variance and `mult` its motion/settling factor; the
-    /// consistency term (see [`EkfSettings::acc_consistency_gain`]) is added from the
-    /// innovation's excess variance, learnt here.
-    fn update_tilt(&mut self, r: &Vector2<T>, var: T, mult: T, dt: T, dt_r: T, beta: T) {
+    /// `var` is the per-sample variance of each component.
+    fn update_tilt(&mut self, r: &Vector2<T>, var: T, beta: T) {
         let s = self.p.up_s;
         let j = &self.lag_j;
         // H = [[0, −s, 0, −s J₁ᵀ], [s, 0, 0, s J₀ᵀ]] (J₀, J₁ the rows of the lag matrix).
@@ -1043,12 +1056,6 @@ impl<T: Real> Ekf<T> {
         let pht = self.cov * h.transpose();
         let mut sm = h * pht;
         let r = r - h * self.pending;
-        let _ = dt;
-        // The bias learns only from the share of the tilt information that is real: with the
-        // accelerometer less consistent than its nominal density says, the bias gain is scaled
-        // by the ratio of nominal to effective density² (the Joseph form keeps P right).
-        let extra = self.p.acc_cons_gain * self.acc_excess_var / dt_r;
-        let var = (var + extra) * mult;
         sm[(0, 0)] += var;
         sm[(1, 1)] += var;
         let Some(si) = sm.try_inverse() else {
@@ -1136,15 +1143,19 @@ impl<T: Real> Ekf<T> {
         // delay, gyro error) raises the heading noise density
         // (`EkfSettings::mag_consistency_gain`).
         if self.m_lpf_ok {
-            self.m_lpf += (me - self.m_lpf) * (dt_mag / p.acc_tau.max(dt_mag));
+            self.m_lpf += (me - self.m_lpf) * (dt_mag * p.inv_acc_tau).min(T::one());
         } else {
             self.m_lpf = me;
             self.m_lpf_ok = true;
         }
-        if h2 > T::c(1e-2) * n * n {
-            let w = wrap_pi(T::atan2(me.y, me.x) - T::atan2(self.m_lpf.y, self.m_lpf.x));
-            let a = (dt_mag / p.acc_cons_window).min(T::one());
-            self.mag_wander_var += (w * w - self.mag_wander_var) * a;
+        let hl2 = self.m_lpf.x * self.m_lpf.x + self.m_lpf.y * self.m_lpf.y;
+        if h2 > T::c(1e-2) * n * n && hl2 > T::zero() {
+            // sin² of the angle between the two horizontal projections (no trigonometric call;
+            // the wander of interest is a few degrees, where sin w ≈ w).
+            let cr = me.x * self.m_lpf.y - me.y * self.m_lpf.x;
+            let w2 = cr * cr / (h2 * hl2);
+            let a = (dt_mag * p.acc_cons_rate).min(T::one());
+            self.mag_wander_var += (w2 - self.mag_wander_var) * a;
         }
         var += p.mag_cons_gain * self.mag_wander_var / dt_mag * settle;
         if !(h2 > T::c(1e-2) * n * n) {
@@ -1282,7 +1293,7 @@ impl<T: Real> Ekf<T> {
         let g_up = self.p.up * self.p.g;
         let lin_earth = rot * s.acc - g_up;
         let lin_body = rot.transpose() * lin_earth;
-        let reported = reported_cov(&self.cov, &self.settings);
+        let reported = reported_att_cov(&self.cov, self.p.floor_tilt_var, self.p.floor_heading_var);
         let e = Estimate {
             q: self.q,
             frame: self.settings.frame,
@@ -1303,23 +1314,30 @@ fn flags_rejected(mut f: FilterFlags) -> FilterFlags {
     f
 }
 
-/// The covariance the filter reports: its own, plus the floors of the errors it cannot
-/// observe ([`EkfSettings::tilt_sigma_floor_deg`], [`EkfSettings::heading_sigma_floor_deg`]) on
-/// the attitude block. Only the output uses it; the gains use the filter's own.
-pub(crate) fn reported_cov<T: Real>(cov: &Mat6<T>, s: &EkfSettings) -> Mat6<T> {
+/// The reported-covariance floors of the settings, rad²: (tilt variance per horizontal axis,
+/// heading variance) from [`EkfSettings::tilt_sigma_floor_deg`] (split over the two axes) and
+/// [`EkfSettings::heading_sigma_floor_deg`].
+pub(crate) fn floors(s: &EkfSettings) -> (f64, f64) {
     let d2r = core::f64::consts::PI / 180.0;
     let t = s.tilt_sigma_floor_deg * d2r;
     let h = s.heading_sigma_floor_deg * d2r;
-    let mut c = *cov;
-    c[(0, 0)] += T::c(0.5 * t * t);
-    c[(1, 1)] += T::c(0.5 * t * t);
-    c[(2, 2)] += T::c(h * h);
+    (0.5 * t * t, h * h)
+}
+
+/// The attitude covariance the filter reports: its own (the earth-frame `δθ` block), plus the
+/// floors of the errors it cannot observe ([`floors`]). Only the output uses it; the gains use
+/// the filter's own.
+pub(crate) fn reported_att_cov<T: Real>(cov: &Mat6<T>, tilt_var: T, heading_var: T) -> Matrix3<T> {
+    let mut c: Matrix3<T> = cov.fixed_view::<3, 3>(0, 0).into_owned();
+    c[(0, 0)] += tilt_var;
+    c[(1, 1)] += tilt_var;
+    c[(2, 2)] += heading_var;
     c
 }
 
 /// 1-σ of the inclination `√(P_xx + P_yy)` and of the heading `√P_zz` from the earth-frame
 /// attitude covariance (see [`Estimate::sigma_tilt_heading`]).
-pub(crate) fn sigma_tilt_heading<T: Real>(cov: &Mat6<T>) -> Vector2<T> {
+pub(crate) fn sigma_tilt_heading<T: Real>(cov: &Matrix3<T>) -> Vector2<T> {
     Vector2::new(
         (cov[(0, 0)] + cov[(1, 1)]).max(T::zero()).sqrt(),
         cov[(2, 2)].max(T::zero()).sqrt(),
@@ -1331,7 +1349,7 @@ pub(crate) fn sigma_tilt_heading<T: Real>(cov: &Mat6<T>) -> Vector2<T> {
 /// `δφ = (cψ δθ_x + sψ δθ_y)/cϑ`, `δϑ = −sψ δθ_x + cψ δθ_y`, `δψ = δθ_z + tϑ (cψ δθ_x + sψ δθ_y)`
 /// (no trigonometric call: `cϑ cψ = R₀₀`, `cϑ sψ = R₁₀`, `sϑ = −R₂₀`). Near ±90° pitch, where
 /// roll and yaw are not separable, the earth-frame σ are returned.
-pub(crate) fn sigma_rpy<T: Real>(rot: &Matrix3<T>, cov: &Mat6<T>) -> Vector3<T> {
+pub(crate) fn sigma_rpy<T: Real>(rot: &Matrix3<T>, cov: &Matrix3<T>) -> Vector3<T> {
     let cth = (rot[(0, 0)] * rot[(0, 0)] + rot[(1, 0)] * rot[(1, 0)]).sqrt();
     let var = |r: [T; 3]| {
         let mut acc = T::zero();
