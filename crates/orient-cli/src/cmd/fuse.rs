@@ -36,11 +36,13 @@ Sustained accelerations (long turns of cars and aircraft) tilt every unaided AHR
 has velocity columns in an earth frame (vel_n_m_s, vel_e_m_s, vel_d_m_s; or vel_e_m_s, vel_n_m_s,
 vel_u_m_s; filled on the rows of each GPS or odometry fix, empty elsewhere), the EKF removes the
 acceleration they imply from the accelerometer before it corrects the tilt (9D only; --no-aid
-ignores them). A magnetometer that lags the gyro (see `orient calibrate timing`) is compensated
-with --set mag_delay_s=SECONDS.
+ignores them). The EKF estimates how far the magnetometer lags the gyro from the log itself and
+compensates it (the summary prints the estimate); --set mag_delay_s=SECONDS fixes it instead
+(measure it with `orient calibrate timing`).
 
-Filters: ekf (default: error-state quaternion EKF with gyro-bias states, adaptive accelerometer
-noise, heading-only magnetometer update with disturbance rejection), madgwick, mahony,
+Filters: ekf (default: error-state quaternion EKF with gyro-bias states, accelerometer and
+magnetometer weighted by their consistency with the gyro, heading-only magnetometer update with
+disturbance rejection), madgwick, mahony,
 complementary, chr-euler and chr-quaternion (the CH Robotics UM6/UM7 modes). EKF settings can be
 changed with --set FIELD=VALUE, e.g. --set gyro_noise_dps_rt_hz=0.007 (the white-noise density
 `orient calibrate allan` reports).";

@@ -35,6 +35,19 @@
 //!   therefore never tilt roll and pitch. Disturbances are detected from the field norm and dip
 //!   against a tracked reference (module `mag_reference`) and by innovation gating; both rejections
 //!   end after a maximum time.
+//! * **Consistency weighting** (one default for every sensor): the accelerometer's noise
+//!   density is raised by its measured inconsistency with the gyro — the wander of the τ
+//!   strapdown low-pass about a 3τ one, which corrections rotate alike, so that an attitude
+//!   error does not count ([`EkfSettings::acc_consistency_gain`]) — and the magnetometer's by
+//!   the wander of the field heading about its own strapdown low-pass
+//!   ([`EkfSettings::mag_consistency_gain`]): gait, pockets, running and indoor fields are
+//!   weighted down by what the data show, not by a preset (covariance matching in the sense of
+//!   R. K. Mehra, IEEE TAC 15(2), 1970, on state-independent residuals).
+//! * **Magnetometer delay**: estimated online by a scalar Kalman filter on the heading
+//!   innovations during rotation (`Ekf::mag_delay_s`), unless fixed by
+//!   [`EkfSettings::mag_delay_s`].
+//! * **Glitches**: a specific force beyond [`EkfSettings::acc_outlier_g`] or a field four times
+//!   off the tracked norm enters no state.
 //! * **Rest**: when the sensor is detected at rest (module `rest`), the gyro reading is a direct
 //!   measurement of the bias, which sharpens the bias estimate. In motion the bias is estimated
 //!   through the cross-covariance with the accelerometer-observed tilt.
