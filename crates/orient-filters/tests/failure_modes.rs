@@ -163,9 +163,9 @@ fn walking_with_the_phone_in_a_pocket() {
         "gait-pocket",
         2.0,
         &Bounds {
-            // Measured (seeds 1–3): inclination 2.44 / 2.45 / 2.43° (the residual accelerometer
+            // Measured (seeds 1–3): inclination 2.43 / 2.44 / 2.42° (the residual accelerometer
             // bias across gravity, ≈ 0.46 m/s² in this mounting, is up to 2.7° of tilt no filter
-            // can tell from a real one), heading 3.39 / 3.34 / 3.41°, 3σ tilt 98.8 / 98.7 / 98.8 %,
+            // can tell from a real one), heading 3.38 / 3.33 / 3.40°, 3σ tilt 99.5 / 99.5 / 99.6 %,
             // heading 100 %, delay 41.4–42.7 ms (true 35).
             incl_rms_deg: 3.7,
             heading_rms_deg: 5.2,
@@ -201,8 +201,8 @@ fn running_with_a_clipping_accelerometer() {
         "running",
         2.0,
         &Bounds {
-            // Measured (seeds 1–3): inclination 4.12 / 4.07 / 4.05°, heading 4.30 / 4.29 /
-            // 4.33°, 3σ tilt 98.7 / 98.9 / 99.0 %, heading 92.2 / 92.2 / 91.6 %, delay
+            // Measured (seeds 1–3): inclination 4.11 / 4.07 / 4.04°, heading 4.30 / 4.29 /
+            // 4.34°, 3σ tilt 98.7 / 98.9 / 99.1 %, heading 92.2 / 92.2 / 91.5 %, delay
             // 37.6–39.7 ms (true 35). The accelerometer clips at 2 g on about a quarter of the
             // samples; the clipping costs inclination (the ±16 g run is printed below). With the
             // EKF of the branch point (before the consistency-weighted heading and the Kalman
@@ -238,8 +238,8 @@ fn a_magnet_attached_to_the_phone() {
         name,
         from_s,
         &Bounds {
-            // Measured (seeds 1–3): inclination 2.29 / 2.51 / 2.18°, heading 3.57 / 6.10 /
-            // 2.71°, 3σ tilt 99.7 / 98.2 / 99.8 %, heading 100 %.
+            // Measured (seeds 1–3): inclination 2.34 / 2.71 / 2.18°, heading 3.72 / 6.57 /
+            // 2.96°, 3σ tilt 99.8 / 98.5 / 100 %, heading 100 %.
             incl_rms_deg: 3.8,
             heading_rms_deg: 9.2,
             tilt_in: 0.95,

@@ -151,7 +151,7 @@ pub fn run(a: Args) -> Result<()> {
          crates/orient-bench/results):\n  \
          BROAD, 14 trials:        ekf 2.03, ekf smoothed 2.13, VQF 2.76, offline VQF 2.41, \
          madgwick 5.34, mahony 7.71\n  \
-         smartphones, 41 trials:  ekf 5.99, ekf smoothed 6.16, VQF 6.94, offline VQF 4.85"
+         smartphones, 41 trials:  ekf 5.74, ekf smoothed 6.06, VQF 6.94, offline VQF 4.85"
     );
     let moving: Vec<f64> = records
         .iter()

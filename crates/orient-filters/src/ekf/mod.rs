@@ -232,6 +232,25 @@ pub(crate) const MAG_DELAY_PRIOR_S: f64 = 0.02;
 /// constants: the tilt covariance floor fades over it and the bias is not learnt from the tilt.
 const START_WINDOWS: f64 = 1.0;
 
+/// `|atan2(y, x)|` within 0.005 rad, without a trigonometric call (for variance estimates on
+/// the hot path): `atan t ≈ t / (1 + 0.28 t²)` on `[0, 1]`, extended by the octant symmetries.
+fn abs_angle<T: Real>(y: T, x: T) -> T {
+    let (a, b) = (y.abs(), x.abs());
+    let (lo, hi) = if a < b { (a, b) } else { (b, a) };
+    if !(hi > T::zero()) {
+        return T::zero();
+    }
+    let t = lo / hi;
+    let mut w = t / (T::one() + T::c(0.28) * t * t);
+    if a > b {
+        w = T::frac_pi_2() - w;
+    }
+    if x < T::zero() {
+        w = T::pi() - w;
+    }
+    w
+}
+
 /// Wraps an angle into `(-π, π]`.
 fn wrap_pi<T: Real>(a: T) -> T {
     let pi = T::pi();
@@ -1163,10 +1182,12 @@ impl<T: Real> Ekf<T> {
         }
         let hl2 = self.m_lpf.x * self.m_lpf.x + self.m_lpf.y * self.m_lpf.y;
         if h2 > T::c(1e-2) * n * n && hl2 > T::zero() {
-            // sin² of the angle between the two horizontal projections (no trigonometric call;
-            // the wander of interest is a few degrees, where sin w ≈ w).
+            // The angle between the two horizontal projections, from their cross and dot
+            // products (not sin²: a field that turns with the sensor must count fully).
             let cr = me.x * self.m_lpf.y - me.y * self.m_lpf.x;
-            let w2 = cr * cr / (h2 * hl2);
+            let dot = me.x * self.m_lpf.x + me.y * self.m_lpf.y;
+            let w = abs_angle(cr, dot);
+            let w2 = w * w;
             let a = (dt_mag * p.acc_cons_rate).min(T::one());
             self.mag_wander_var += (w2 - self.mag_wander_var) * a;
         }

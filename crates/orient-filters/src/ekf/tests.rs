@@ -869,3 +869,17 @@ fn a_gyro_glitch_does_not_turn_the_attitude() {
     assert!(flagged);
     assert!(worst < 1.0, "{worst}");
 }
+
+#[test]
+fn abs_angle_matches_atan2() {
+    let mut worst: f64 = 0.0;
+    for k in 0..3600 {
+        let a = (k as f64 * 0.1 - 180.0).to_radians();
+        for r in [1e-3, 1.0, 47.0] {
+            let (y, x) = (r * a.sin(), r * a.cos());
+            worst = worst.max((abs_angle(y, x) - y.atan2(x).abs()).abs());
+        }
+    }
+    assert!(worst < 0.005, "{worst}");
+    assert_eq!(abs_angle(0.0f64, 0.0), 0.0);
+}
