@@ -43,7 +43,7 @@ pub struct RtsSmoother<T: Real> {
 }
 
 /// What [`RtsSmoother::finish`] needs to run the forward pass again.
-#[derive(Clone, Debug, Default)]
+#[derive(Clone, Debug)]
 struct Replay<T: Real> {
     samples: Vec<ImuSample<T>>,
     /// Velocity fixes: (index of the sample they precede, time s, earth-frame velocity m/s).

@@ -324,13 +324,11 @@ pub struct Ekf<T: Real> {
     /// The same for the first stage of the low-pass.
     lag_j1: Matrix3<T>,
     lpf_age_s: T,
-    /// Excess variance per axis of the tilt innovation over what the covariance explains
+    /// Mean square wander per horizontal axis of the τ low-pass direction about the 3τ one
     /// (rad², exponential average over [`EkfSettings::acc_consistency_window_s`]).
-    acc_excess_var: T,
-    /// Mean of the tilt innovation over the same window (rad): a tilt error is a slow offset
-    /// of the innovation, the accelerometer's error its fluctuation about this mean.
+    acc_wander_var: T,
     /// A slower low-pass (3 τ) of the same strapdown-frame specific force: the wander of the
-    /// τ low-pass about it is the error the τ low-pass still carries (see `acc_excess_var`).
+    /// τ low-pass about it is the error the τ low-pass still carries (see `acc_wander_var`).
     f_slow: Vector3<T>,
     /// Low-pass of the earth-frame field in the strapdown frame (the heading consistency).
     m_lpf: Vector3<T>,
@@ -384,7 +382,7 @@ impl<T: Real> Ekf<T> {
             lag_j: Matrix3::zeros(),
             lag_j1: Matrix3::zeros(),
             lpf_age_s: T::zero(),
-            acc_excess_var: T::zero(),
+            acc_wander_var: T::zero(),
             f_slow: Vector3::zeros(),
             mag_delay: if settings.mag_delay_s.is_nan() {
                 T::zero()
@@ -708,7 +706,7 @@ impl<T: Real> Ekf<T> {
             let d = (self.f_lpf - self.f_slow) * self.p.inv_g;
             let h2 = (d.x * d.x + d.y * d.y) * T::c(0.5);
             let a = (dt * self.p.acc_cons_rate).min(T::one());
-            self.acc_excess_var += (h2 - self.acc_excess_var) * a;
+            self.acc_wander_var += (h2 - self.acc_wander_var) * a;
         }
         if self.settings.acc_lag_model {
             // Every stored sample of the low-pass was rotated into the earth frame with the
@@ -770,7 +768,7 @@ impl<T: Real> Ekf<T> {
             // The nominal density plus the accelerometer's measured inconsistency with the
             // gyro (EkfSettings::acc_consistency_gain), per sample, de-weighted in sustained
             // acceleration and sharpened while settling.
-            let var = (self.p.acc_var_density + self.p.acc_cons_gain * self.acc_excess_var) / dt_r
+            let var = (self.p.acc_var_density + self.p.acc_cons_gain * self.acc_wander_var) / dt_r
                 * (T::one() + adapt * adapt)
                 * settle;
             let z = self.f_lpf / f_norm;
