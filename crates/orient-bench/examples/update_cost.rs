@@ -2,7 +2,11 @@
 //! filter over the samples several times and prints the mean wall time per update. Run under
 //! `perf stat -e task-clock` on a loaded machine to get CPU time instead of wall time.
 //!
-//! `cargo run --release -p orient-bench --example update_cost -- [TRIAL.csv] [REPS]`
+//! `cargo run --release -p orient-bench --example update_cost -- [TRIAL.csv] [REPS] [WHICH]`
+//!
+//! WHICH: `all` (default), `f64`, `f32`, `6d` or `nolag` — one variant alone, e.g. for
+//! `valgrind --tool=callgrind --toggle-collect='*update_cost::run*'`, whose instruction count
+//! divided by `REPS · samples` is the load-independent cost per update.
 //!
 //! With `perf stat -e cycles:u,instructions:u`, the difference between a run with REPS and one
 //! with `0` divided by `3 · REPS · samples` gives cycles per update independent of the load.
@@ -16,6 +20,7 @@ use std::hint::black_box;
 use std::path::PathBuf;
 use std::time::Instant;
 
+#[inline(never)]
 fn run<T: Real>(samples: &[ImuSample<T>], settings: EkfSettings, reps: usize) -> f64 {
     let mut f = Ekf::<T>::new(settings);
     let t0 = Instant::now();
@@ -56,18 +61,29 @@ fn main() {
         println!("{} samples loaded", s64.len());
         return;
     }
-    println!("ekf 9D f64: {:.0} ns/sample", 1e9 * run(&s64, st, reps));
-    println!("ekf 9D f32: {:.0} ns/sample", 1e9 * run(&s32, st, reps));
-    println!(
-        "ekf 6D f64: {:.0} ns/sample",
-        1e9 * run(&s64, st.without_mag(), reps)
-    );
-    let no_lag = EkfSettings {
-        acc_lag_model: false,
-        ..st
-    };
-    println!(
-        "ekf 9D f64 without the lag model: {:.0} ns/sample",
-        1e9 * run(&s64, no_lag, reps)
-    );
+    let which = args.next().unwrap_or_else(|| "all".into());
+    let want = |w: &str| which == "all" || which == w;
+    println!("{} samples, {reps} passes", s64.len());
+    if want("f64") {
+        println!("ekf 9D f64: {:.0} ns/sample", 1e9 * run(&s64, st, reps));
+    }
+    if want("f32") {
+        println!("ekf 9D f32: {:.0} ns/sample", 1e9 * run(&s32, st, reps));
+    }
+    if want("6d") {
+        println!(
+            "ekf 6D f64: {:.0} ns/sample",
+            1e9 * run(&s64, st.without_mag(), reps)
+        );
+    }
+    if want("nolag") {
+        let no_lag = EkfSettings {
+            acc_lag_model: false,
+            ..st
+        };
+        println!(
+            "ekf 9D f64 without the lag model: {:.0} ns/sample",
+            1e9 * run(&s64, no_lag, reps)
+        );
+    }
 }

@@ -87,6 +87,8 @@ struct Params<T: Real> {
     up: Vector3<T>,
     up_s: T,
     psi_ref: T,
+    /// cos and sin of `psi_ref` (the heading innovation rotates the field by −ψ_ref).
+    psi_cs: (T, T),
     gyro_var_density: T,
     bias_var_density: T,
     bias_init_var: T,
@@ -150,6 +152,10 @@ impl<T: Real> Params<T> {
             up,
             up_s: up.z,
             psi_ref: c(libm_atan2(mref.y, mref.x)),
+            psi_cs: {
+                let h = (mref.x * mref.x + mref.y * mref.y).sqrt();
+                (c(mref.x / h), c(mref.y / h))
+            },
             gyro_var_density: c(sq(s.gyro_noise_dps_rt_hz * d2r)),
             bias_var_density: c(sq(s.gyro_bias_rw_dps_rt_s * d2r)),
             bias_init_var: c(sq(s.gyro_bias_init_dps * d2r)),
@@ -264,6 +270,58 @@ fn wrap_pi<T: Real>(a: T) -> T {
     r
 }
 
+/// `asin(x)` for `x ∈ [−1, 1]` within 5e-8 rad, from one square root and a polynomial
+/// (M. Abramowitz and I. A. Stegun, *Handbook of Mathematical Functions*, 1964, 4.4.46:
+/// `asin x = π/2 − √(1 − x) (a₀ + a₁x + … + a₇x⁷)`, |ε| ≤ 2·10⁻⁸ on `[0, 1]`, extended by
+/// oddness). Used for the field's dip angle, which only the disturbance detector compares.
+fn asin_poly<T: Real>(x: T) -> T {
+    let a = x.abs().min(T::one());
+    let mut p = T::c(-0.001_262_491_1);
+    for k in [
+        0.006_670_090_1,
+        -0.017_088_125_6,
+        0.030_891_881_0,
+        -0.050_174_304_6,
+        0.088_978_987_4,
+        -0.214_598_801_6,
+        1.570_796_305_0,
+    ] {
+        p = p * a + T::c(k);
+    }
+    let r = T::frac_pi_2() - (T::one() - a).sqrt() * p;
+    if x < T::zero() { -r } else { r }
+}
+
+/// `atan2(y, x)` with a fast path for the small angles of a heading innovation: for
+/// `|y| ≤ 0.1 x` the Taylor series `t − t³/3 + … + t⁹/9` of `atan t`, `t = y/x`
+/// (truncation below `t¹¹/11 < 10⁻¹¹`), otherwise the library `atan2`.
+fn atan2_small<T: Real>(y: T, x: T) -> T {
+    if x > T::zero() && y.abs() <= T::c(0.1) * x {
+        let t = y / x;
+        let t2 = t * t;
+        let p = T::one()
+            - t2 * (T::c(1.0 / 3.0)
+                - t2 * (T::c(0.2) - t2 * (T::c(1.0 / 7.0) - t2 * T::c(1.0 / 9.0))));
+        t * p
+    } else {
+        T::atan2(y, x)
+    }
+}
+
+/// `v` rotated by the rotation vector `th`: exact (`Exp(th) v`) for `|th| > 10⁻³` rad,
+/// otherwise the second-order series `v + th × v + ½ th × (th × v)` (error below
+/// `|th|³/6 < 2·10⁻¹⁰` of `|v|`, a third of the work; the corrections of one sample are
+/// that small).
+#[inline]
+fn rotate_small<T: Real>(th: &Vector3<T>, v: &Vector3<T>) -> Vector3<T> {
+    if th.norm_squared() > T::c(1e-6) {
+        return exp_small(th) * v;
+    }
+    let c1 = th.cross(v);
+    let c2 = th.cross(&c1);
+    v + c1 + c2 * T::c(0.5)
+}
+
 /// One forward step of the filter as the Rauch–Tung–Striebel smoother needs it.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct StepRecord<T: Real> {
@@ -311,6 +369,9 @@ pub struct Ekf<T: Real> {
     settings: EkfSettings,
     p: Params<T>,
     q: UnitQuaternion<T>,
+    /// `R(q)` of the last returned estimate (computed for the output anyway): the transition
+    /// of the next step uses it. Every path that changes `q` ends in `finish`, which sets it.
+    rot: Matrix3<T>,
     bias: Vector3<T>,
     cov: Mat6<T>,
     /// Low-pass filtered specific force in the earth frame of the current estimate (output of
@@ -375,6 +436,7 @@ impl<T: Real> Ekf<T> {
             settings,
             p,
             q: UnitQuaternion::identity(),
+            rot: Matrix3::identity(),
             bias: Vector3::zeros(),
             cov: Mat6::identity(),
             f_lpf: Vector3::zeros(),
@@ -613,8 +675,7 @@ impl<T: Real> Ekf<T> {
         }
         let omega = gyr - self.bias;
         self.last_omega = omega;
-        let rot = self.q.to_rotation_matrix().into_inner();
-        let m = rot * dt;
+        let m = self.rot * dt;
         let mut q_theta = (self.p.gyro_var_density + self.p.scale_var * omega.norm_squared()) * dt;
         if gyr_sat {
             let e = self.p.sat_excess * self.p.gyro_range * dt;
@@ -963,10 +1024,7 @@ impl<T: Real> Ekf<T> {
         let me = self.q * m;
         let n = m.norm();
         if n > T::zero() {
-            let dip = (-self.p.up_s * me.z / n)
-                .max(-T::one())
-                .min(T::one())
-                .asin();
+            let dip = asin_poly(-self.p.up_s * me.z / n);
             let p = self.p;
             self.mag_ref.classify(
                 n,
@@ -1010,26 +1068,49 @@ impl<T: Real> Ekf<T> {
         self.feed_mag_reference(m);
     }
 
-    /// `P ← Φ P Φᵀ + Q` with `Φ = [[I, −M], [0, I]]`, `M = R Δt`, in 3×3 blocks.
+    /// `P ← Φ P Φᵀ + Q` with `Φ = [[I, −M], [0, I]]`, `M = R Δt`, in 3×3 blocks
+    /// `P = [[A, B], [Bᵀ, C]]`: `A ← A − M Bᵀ − B Mᵀ + M C Mᵀ + q_θ I`, `B ← B − M C`,
+    /// `C ← C + q_b I` (written out on the column arrays, the symmetric blocks once).
     fn propagate_cov(&mut self, m: &Matrix3<T>, q_theta: T, q_bias: T) {
-        let a: Matrix3<T> = self.cov.fixed_view::<3, 3>(0, 0).into_owned();
-        let b: Matrix3<T> = self.cov.fixed_view::<3, 3>(0, 3).into_owned();
-        let c: Matrix3<T> = self.cov.fixed_view::<3, 3>(3, 3).into_owned();
-        let mc = m * c;
-        let mbt = m * b.transpose();
-        let mut a2 = a - mbt - mbt.transpose() + mc * m.transpose();
-        let b2 = b - mc;
-        let mut c2 = c;
+        let p = &mut self.cov.data.0; // column-major: p[j][i] = P(i, j)
+        let m = &m.data.0; // m[j][i] = M(i, j)
+        // N = M C (C = P[3.., 3..]), X = M Bᵀ (B = P[..3, 3..], Bᵀ(k, j) = P(j, 3 + k)).
+        let mut n = [[T::zero(); 3]; 3]; // n[i][j] = N(i, j)
+        let mut x = [[T::zero(); 3]; 3];
         for i in 0..3 {
-            a2[(i, i)] += q_theta;
-            c2[(i, i)] += q_bias;
+            for j in 0..3 {
+                let (mut nij, mut xij) = (T::zero(), T::zero());
+                for k in 0..3 {
+                    nij += m[k][i] * p[3 + j][3 + k];
+                    xij += m[k][i] * p[3 + k][j];
+                }
+                n[i][j] = nij;
+                x[i][j] = xij;
+            }
         }
-        self.cov.fixed_view_mut::<3, 3>(0, 0).copy_from(&a2);
-        self.cov.fixed_view_mut::<3, 3>(0, 3).copy_from(&b2);
-        self.cov
-            .fixed_view_mut::<3, 3>(3, 0)
-            .copy_from(&b2.transpose());
-        self.cov.fixed_view_mut::<3, 3>(3, 3).copy_from(&c2);
+        for i in 0..3 {
+            for j in i..3 {
+                // (M C Mᵀ)(i, j) = Σ_k N(i, k) M(j, k)
+                let mut mcm = T::zero();
+                for k in 0..3 {
+                    mcm += n[i][k] * m[k][j];
+                }
+                let mut a = p[j][i] - x[i][j] - x[j][i] + mcm;
+                if i == j {
+                    a += q_theta;
+                }
+                p[j][i] = a;
+                p[i][j] = a;
+            }
+        }
+        for i in 0..3 {
+            for j in 0..3 {
+                let b = p[3 + j][i] - n[i][j];
+                p[3 + j][i] = b;
+                p[i][3 + j] = b;
+            }
+            p[3 + i][3 + i] += q_bias;
+        }
     }
 
     /// Adds a correction to the pending one.
@@ -1051,18 +1132,17 @@ impl<T: Real> Ekf<T> {
         let dq = exp_small(&dth);
         self.q = dq * self.q;
         self.q.renormalize_fast();
-        self.m_lpf = dq * self.m_lpf;
+        self.m_lpf = rotate_small(&dth, &self.m_lpf);
+        self.f_slow = rotate_small(&dth, &self.f_slow);
         if self.settings.acc_lag_model {
             // The stored samples would have been rotated with the corrected bias: their lag
             // `J δb` shrinks with the bias error as if they had been integrated with the new
             // bias (keeps the measurement model `δθ + J δb` exact for a constant bias).
-            self.f_lpf = exp_small(&(dth + self.lag_j * db)) * self.f_lpf;
-            self.f_lpf1 = exp_small(&(dth + self.lag_j1 * db)) * self.f_lpf1;
-            self.f_slow = dq * self.f_slow;
+            self.f_lpf = rotate_small(&(dth + self.lag_j * db), &self.f_lpf);
+            self.f_lpf1 = rotate_small(&(dth + self.lag_j1 * db), &self.f_lpf1);
         } else {
-            self.f_lpf = dq * self.f_lpf;
-            self.f_lpf1 = dq * self.f_lpf1;
-            self.f_slow = dq * self.f_slow;
+            self.f_lpf = rotate_small(&dth, &self.f_lpf);
+            self.f_lpf1 = rotate_small(&dth, &self.f_lpf1);
         }
         self.bias += db;
     }
@@ -1074,52 +1154,116 @@ impl<T: Real> Ekf<T> {
     /// `var` is the per-sample variance of each component.
     fn update_tilt(&mut self, r: &Vector2<T>, var: T, beta: T) {
         let s = self.p.up_s;
-        let j = &self.lag_j;
-        // H = [[0, −s, 0, −s J₁ᵀ], [s, 0, 0, s J₀ᵀ]] (J₀, J₁ the rows of the lag matrix).
-        let mut h = SMatrix::<T, 2, 6>::zeros();
-        h[(0, 1)] = -s;
-        h[(1, 0)] = s;
-        for c in 0..3 {
-            h[(0, 3 + c)] = -s * j[(1, c)];
-            h[(1, 3 + c)] = s * j[(0, c)];
-        }
-        let pht = self.cov * h.transpose();
-        let mut sm = h * pht;
-        let r = r - h * self.pending;
-        sm[(0, 0)] += var;
-        sm[(1, 1)] += var;
-        let Some(si) = sm.try_inverse() else {
-            return;
-        };
-        let mut k = pht * si;
-        if beta < T::one() {
-            for i in 3..6 {
-                k[(i, 0)] *= beta;
-                k[(i, 1)] *= beta;
+        let j = &self.lag_j.data.0; // j[c][r] = J(r, c)
+        let p = &self.cov.data.0; // p[c][r] = P(r, c)
+        // H = [[0, −s, 0, −s J₁ᵀ], [s, 0, 0, s J₀ᵀ]] (J₀, J₁ the rows of the lag matrix);
+        // U = P Hᵀ column by column, S = H U + R.
+        let mut u = [[T::zero(); 6]; 2];
+        for i in 0..6 {
+            let (mut u0, mut u1) = (p[1][i], p[0][i]);
+            for c in 0..3 {
+                u0 += p[3 + c][i] * j[c][1];
+                u1 += p[3 + c][i] * j[c][0];
             }
-            // Joseph form expanded for any gain K: with U = P Hᵀ and S = H P Hᵀ + R,
-            // (I − KH) P (I − KH)ᵀ + K R Kᵀ = P − K Uᵀ − U Kᵀ + K S Kᵀ.
-            let kut = k * pht.transpose();
-            self.cov += k * sm * k.transpose() - kut - kut.transpose();
-        } else {
-            self.cov -= k * pht.transpose();
+            u[0][i] = -s * u0;
+            u[1][i] = s * u1;
         }
-        let dx = k * r;
+        let h_dot = |v: &[T; 6]| {
+            let (mut a, mut b) = (v[1], v[0]);
+            for c in 0..3 {
+                a += j[c][1] * v[3 + c];
+                b += j[c][0] * v[3 + c];
+            }
+            (-s * a, s * b)
+        };
+        let (s00, s01) = h_dot(&u[0]);
+        let (_, s11) = h_dot(&u[1]);
+        let (s00, s11) = (s00 + var, s11 + var);
+        let det = s00 * s11 - s01 * s01;
+        if !(det > T::zero()) {
+            return;
+        }
+        let inv = T::one() / det;
+        let (i00, i01, i11) = (s11 * inv, -s01 * inv, s00 * inv);
+        let pend: [T; 6] = self.pending.into();
+        let (hp0, hp1) = h_dot(&pend);
+        let (r0, r1) = (r.x - hp0, r.y - hp1);
+        // K = U S⁻¹; the bias rows are scaled by beta (1: optimal). For that gain
+        // K' = D K, D = diag(1, 1, 1, β, β, β), the Joseph form
+        // P − K'Uᵀ − UK'ᵀ + K'SK'ᵀ is P − (DA + AD − DAD) with A = K Uᵀ = U S⁻¹ Uᵀ
+        // (symmetric, since K S = U): every element loses A, the bias–bias block
+        // β(2 − β) A.
+        let mut k = [[T::zero(); 6]; 2];
+        for i in 0..6 {
+            k[0][i] = u[0][i] * i00 + u[1][i] * i01;
+            k[1][i] = u[0][i] * i01 + u[1][i] * i11;
+        }
+        let mut dx = Vec6::zeros();
+        for i in 0..6 {
+            let d = k[0][i] * r0 + k[1][i] * r1;
+            dx[i] = if i >= 3 { d * beta } else { d };
+        }
+        let cbb = beta * (T::c(2.0) - beta);
+        let p = &mut self.cov.data.0;
+        for c in 0..6 {
+            for rr in 0..=c {
+                let a = k[0][rr] * u[0][c] + k[1][rr] * u[1][c];
+                let a = if rr >= 3 { a * cbb } else { a };
+                let v = p[c][rr] - a;
+                p[c][rr] = v;
+                p[rr][c] = v;
+            }
+        }
         self.inject(&dx);
     }
 
-    /// At rest the gyro reading minus the bias estimate, `r`, measures the bias error.
+    /// At rest the gyro reading minus the bias estimate, `r`, measures the bias error:
+    /// `H = [0 I]`, `U = P Hᵀ = P[.., 3..]`, `S = P[3.., 3..] + var I` (inverted by its
+    /// cofactors), `P ← P − U S⁻¹ Uᵀ`.
     fn update_bias_at_rest(&mut self, r: &Vector3<T>, var: T) {
-        let pht: SMatrix<T, 6, 3> = self.cov.fixed_view::<6, 3>(0, 3).into_owned();
-        let mut sm: Matrix3<T> = self.cov.fixed_view::<3, 3>(3, 3).into_owned();
-        for i in 0..3 {
-            sm[(i, i)] += var;
+        let p = &self.cov.data.0;
+        let (a, b, c) = (p[3][3] + var, p[4][4] + var, p[5][5] + var);
+        let (d, e, f) = (p[4][3], p[5][4], p[5][3]); // S(0,1), S(1,2), S(0,2)
+        let c00 = b * c - e * e;
+        let c01 = f * e - d * c;
+        let c02 = d * e - b * f;
+        let det = a * c00 + d * c01 + f * c02;
+        if !(det > T::zero()) {
+            return;
         }
-        let Some(si) = sm.try_inverse() else { return };
-        let k = pht * si;
-        let d = &self.pending;
-        let dx = k * (r - Vector3::new(d[3], d[4], d[5]));
-        self.cov -= k * pht.transpose();
+        let inv = T::one() / det;
+        let si = [
+            [c00 * inv, c01 * inv, c02 * inv],
+            [c01 * inv, (a * c - f * f) * inv, (f * d - a * e) * inv],
+            [c02 * inv, (f * d - a * e) * inv, (a * b - d * d) * inv],
+        ];
+        let pend = &self.pending;
+        let rr = [r.x - pend[3], r.y - pend[4], r.z - pend[5]];
+        let u = [p[3], p[4], p[5]]; // u[l][i] = U(i, l)
+        let mut k = [[T::zero(); 3]; 6];
+        let mut dx = Vec6::zeros();
+        for i in 0..6 {
+            for col in 0..3 {
+                let mut v = T::zero();
+                for l in 0..3 {
+                    v += u[l][i] * si[l][col];
+                }
+                k[i][col] = v;
+                dx[i] += v * rr[col];
+            }
+        }
+        let p = &mut self.cov.data.0;
+        for col in 0..6 {
+            for row in 0..=col {
+                let mut a = T::zero();
+                for l in 0..3 {
+                    a += k[row][l] * u[l][col];
+                }
+                let v = p[col][row] - a;
+                p[col][row] = v;
+                p[row][col] = v;
+            }
+        }
         self.inject(&dx);
     }
 
@@ -1140,7 +1284,7 @@ impl<T: Real> Ekf<T> {
         if !(n > T::zero()) {
             return true;
         }
-        let dip = (-p.up_s * me.z / n).max(-T::one()).min(T::one()).asin();
+        let dip = asin_poly(-p.up_s * me.z / n);
         let verdict = self.mag_ref.classify(
             n,
             dip,
@@ -1194,7 +1338,9 @@ impl<T: Real> Ekf<T> {
             // Field almost vertical: no heading information.
             return true;
         }
-        let r = wrap_pi(T::atan2(me.y, me.x) - p.psi_ref);
+        // atan2(m_y, m_x) − ψ_ref wrapped to (−π, π]: the angle of the field rotated by −ψ_ref.
+        let (cr, sr) = p.psi_cs;
+        let r = atan2_small(me.y * cr - me.x * sr, me.x * cr + me.y * sr);
         let h = Vec6::new(
             me.x * me.z / h2,
             me.y * me.z / h2,
@@ -1204,7 +1350,7 @@ impl<T: Real> Ekf<T> {
             T::zero(),
         );
         let r = r - h.dot(&self.pending);
-        let v = self.cov * h;
+        let v = cov_times_heading_h(&self.cov, h[0], h[1]);
         let mut s = h.dot(&v) + var;
         if r * r > p.mag_gate2 * s && !self.mag_innov_recovering {
             self.mag_innov_reject_s += dt_mag;
@@ -1224,7 +1370,7 @@ impl<T: Real> Ekf<T> {
                     self.cov[(j, 2)] *= f;
                 }
             }
-            let v2 = self.cov * h;
+            let v2 = cov_times_heading_h(&self.cov, h[0], h[1]);
             return self.apply_heading(&h, &v2, h.dot(&v2) + var, r);
         } else if r * r <= p.mag_gate2 * s {
             self.mag_innov_reject_s = T::zero();
@@ -1292,16 +1438,12 @@ impl<T: Real> Ekf<T> {
         true
     }
 
-    /// Symmetrises the covariance and keeps its diagonal positive and bounded.
+    /// Keeps the covariance's diagonal positive and bounded. (Every update writes both
+    /// triangles from one value, so the matrix stays exactly symmetric.)
     fn sanitise_cov(&mut self) {
         let eps = T::c(1e-14);
         let cap = T::pi() * T::pi();
         for i in 0..6 {
-            for j in (i + 1)..6 {
-                let a = (self.cov[(i, j)] + self.cov[(j, i)]) * T::c(0.5);
-                self.cov[(i, j)] = a;
-                self.cov[(j, i)] = a;
-            }
             if !(self.cov[(i, i)] > eps) {
                 self.cov[(i, i)] = eps;
             }
@@ -1322,9 +1464,12 @@ impl<T: Real> Ekf<T> {
     /// Builds the estimate of the current state.
     fn finish(&mut self, s: &ImuSample<T>, flags: FilterFlags) -> Estimate<T> {
         let rot = self.q.to_rotation_matrix().into_inner();
+        self.rot = rot;
         let g_up = self.p.up * self.p.g;
         let lin_earth = rot * s.acc - g_up;
-        let lin_body = rot.transpose() * lin_earth;
+        // Rᵀ(R a − g u) = a − g Rᵀu, and Rᵀu is the earth z row of R times the sign of up.
+        let gs = self.p.g * self.p.up_s;
+        let lin_body = s.acc - Vector3::new(rot[(2, 0)], rot[(2, 1)], rot[(2, 2)]) * gs;
         let reported = reported_att_cov(&self.cov, self.p.floor_tilt_var, self.p.floor_heading_var);
         let e = Estimate {
             q: self.q,
@@ -1339,6 +1484,17 @@ impl<T: Real> Ekf<T> {
         self.last = e;
         e
     }
+}
+
+/// `P h` for the heading Jacobian `h = [h₀, h₁, −1, 0, 0, 0]`.
+#[inline]
+fn cov_times_heading_h<T: Real>(cov: &Mat6<T>, h0: T, h1: T) -> Vec6<T> {
+    let p = &cov.data.0;
+    let mut v = Vec6::zeros();
+    for i in 0..6 {
+        v[i] = h0 * p[0][i] + h1 * p[1][i] - p[2][i];
+    }
+    v
 }
 
 fn flags_rejected(mut f: FilterFlags) -> FilterFlags {
@@ -1383,25 +1539,28 @@ pub(crate) fn sigma_tilt_heading<T: Real>(cov: &Matrix3<T>) -> Vector2<T> {
 /// roll and yaw are not separable, the earth-frame σ are returned.
 pub(crate) fn sigma_rpy<T: Real>(rot: &Matrix3<T>, cov: &Matrix3<T>) -> Vector3<T> {
     let cth = (rot[(0, 0)] * rot[(0, 0)] + rot[(1, 0)] * rot[(1, 0)]).sqrt();
-    let var = |r: [T; 3]| {
-        let mut acc = T::zero();
-        for i in 0..3 {
-            for j in 0..3 {
-                acc += r[i] * cov[(i, j)] * r[j];
-            }
-        }
-        acc.max(T::zero()).sqrt()
-    };
+    let (c00, c01, c02, c11, c12, c22) = (
+        cov[(0, 0)],
+        cov[(0, 1)],
+        cov[(0, 2)],
+        cov[(1, 1)],
+        cov[(1, 2)],
+        cov[(2, 2)],
+    );
+    // rᵀ C r for r = (a, b, 0) and r = (a, b, 1), C symmetric.
+    let var2 = |a: T, b: T| a * a * c00 + b * b * c11 + T::c(2.0) * a * b * c01;
     if cth < T::c(1e-3) {
-        return Vector3::new(cov[(0, 0)], cov[(1, 1)], cov[(2, 2)])
-            .map(|d| d.max(T::zero()).sqrt());
+        return Vector3::new(c00, c11, c22).map(|d| d.max(T::zero()).sqrt());
     }
-    let (cy, sy) = (rot[(0, 0)] / cth, rot[(1, 0)] / cth);
-    let tth = -rot[(2, 0)] / cth;
+    let inv = T::one() / cth;
+    let (cy, sy) = (rot[(0, 0)] * inv, rot[(1, 0)] * inv);
+    let tth = -rot[(2, 0)] * inv;
+    let (ya, yb) = (tth * cy, tth * sy);
+    let vyaw = var2(ya, yb) + c22 + T::c(2.0) * (ya * c02 + yb * c12);
     Vector3::new(
-        var([cy / cth, sy / cth, T::zero()]),
-        var([-sy, cy, T::zero()]),
-        var([tth * cy, tth * sy, T::one()]),
+        var2(cy * inv, sy * inv).max(T::zero()).sqrt(),
+        var2(-sy, cy).max(T::zero()).sqrt(),
+        vyaw.max(T::zero()).sqrt(),
     )
 }
 

@@ -883,3 +883,116 @@ fn abs_angle_matches_atan2() {
     assert!(worst < 0.005, "{worst}");
     assert_eq!(abs_angle(0.0f64, 0.0), 0.0);
 }
+
+#[test]
+fn asin_poly_matches_asin() {
+    let mut worst: f64 = 0.0;
+    for k in -10_000..=10_000 {
+        let x = k as f64 / 10_000.0;
+        worst = worst.max((asin_poly(x) - x.asin()).abs());
+    }
+    assert!(worst < 5e-8, "{worst}");
+    // Out of range (rounding) clamps to ±π/2 like the clamped library call did.
+    assert!((asin_poly(1.0 + 1e-12) - core::f64::consts::FRAC_PI_2).abs() < 5e-8);
+}
+
+#[test]
+fn atan2_small_matches_atan2_everywhere() {
+    let mut worst: f64 = 0.0;
+    for k in 0..36_000 {
+        let a = (k as f64 * 0.01 - 180.0).to_radians();
+        for r in [1e-6, 1.0, 47.0] {
+            let (y, x) = (r * a.sin(), r * a.cos());
+            worst = worst.max((atan2_small(y, x) - y.atan2(x)).abs());
+        }
+    }
+    assert!(worst < 1e-11, "{worst}");
+    assert_eq!(atan2_small(0.0f64, -1.0), core::f64::consts::PI);
+}
+
+#[test]
+fn rotate_small_matches_the_exact_rotation() {
+    let mut rng = Rng::new(7);
+    for scale in [1e-7, 1e-4, 9e-4, 2e-3, 0.5] {
+        for _ in 0..200 {
+            let th = Vector3::new(rng.normal(), rng.normal(), rng.normal()) * scale;
+            let v = Vector3::new(rng.normal(), rng.normal(), rng.normal());
+            let exact = UnitQuaternion::from_scaled_axis(th) * v;
+            let err = (rotate_small(&th, &v) - exact).norm() / v.norm();
+            assert!(err < 2e-10, "scale {scale}: {err}");
+        }
+    }
+}
+
+/// The closed-form tilt update (`P − c ∘ A`, see `update_tilt`) against the textbook Joseph
+/// form with the explicit gain `K' = D K`, for optimal and reduced bias gains.
+#[test]
+fn tilt_update_equals_the_joseph_form() {
+    let mut rng = Rng::new(11);
+    for beta in [1.0, 0.3, 0.0] {
+        let mut f = Ekf::<f64>::new(EkfSettings::default());
+        // A random symmetric positive definite covariance and lag matrix.
+        let mut l = Mat6::zeros();
+        for i in 0..6 {
+            for j in 0..=i {
+                l[(i, j)] = rng.normal() * 0.1;
+            }
+            l[(i, i)] += 0.5;
+        }
+        f.cov = l * l.transpose();
+        f.lag_j = Matrix3::from_fn(|_, _| rng.normal() * 0.3);
+        let p0 = f.cov;
+        let s = f.p.up_s;
+        let j = f.lag_j;
+        let mut h = SMatrix::<f64, 2, 6>::zeros();
+        h[(0, 1)] = -s;
+        h[(1, 0)] = s;
+        for c in 0..3 {
+            h[(0, 3 + c)] = -s * j[(1, c)];
+            h[(1, 3 + c)] = s * j[(0, c)];
+        }
+        let var = 0.01;
+        let sm = h * p0 * h.transpose() + SMatrix::<f64, 2, 2>::identity() * var;
+        let mut k = p0 * h.transpose() * sm.try_inverse().unwrap();
+        for i in 3..6 {
+            k[(i, 0)] *= beta;
+            k[(i, 1)] *= beta;
+        }
+        let ikh = Mat6::identity() - k * h;
+        let joseph = ikh * p0 * ikh.transpose() + k * k.transpose() * var;
+        let r = Vector2::new(0.02, -0.01);
+        let dx_ref = k * r;
+        f.update_tilt(&r, var, beta);
+        assert!((f.cov - joseph).norm() < 1e-12, "beta {beta}");
+        assert!((f.pending - dx_ref).norm() < 1e-12, "beta {beta}");
+        assert_eq!(f.cov, f.cov.transpose());
+    }
+}
+
+/// The cofactor form of the rest update against `K = P Hᵀ S⁻¹`, `P − K H P`.
+#[test]
+fn rest_update_equals_the_textbook_form() {
+    let mut rng = Rng::new(5);
+    let mut f = Ekf::<f64>::new(EkfSettings::default());
+    let mut l = Mat6::zeros();
+    for i in 0..6 {
+        for j in 0..=i {
+            l[(i, j)] = rng.normal() * 0.1;
+        }
+        l[(i, i)] += 0.5;
+    }
+    f.cov = l * l.transpose();
+    let p0 = f.cov;
+    let mut h = SMatrix::<f64, 3, 6>::zeros();
+    for i in 0..3 {
+        h[(i, 3 + i)] = 1.0;
+    }
+    let var = 0.02;
+    let sm = h * p0 * h.transpose() + Matrix3::identity() * var;
+    let k = p0 * h.transpose() * sm.try_inverse().unwrap();
+    let r = Vector3::new(0.01, -0.02, 0.005);
+    f.update_bias_at_rest(&r, var);
+    assert!((f.cov - (p0 - k * h * p0)).norm() < 1e-12);
+    assert!((f.pending - k * r).norm() < 1e-12);
+    assert_eq!(f.cov, f.cov.transpose());
+}
