@@ -924,6 +924,19 @@ fn rotate_small_matches_the_exact_rotation() {
     }
 }
 
+/// A random symmetric positive definite 6×6 matrix (`L Lᵀ`, `L` lower triangular with a
+/// dominant diagonal).
+fn random_spd(rng: &mut Rng) -> Mat6<f64> {
+    let mut l = Mat6::zeros();
+    for i in 0..6 {
+        for j in 0..=i {
+            l[(i, j)] = rng.normal() * 0.1;
+        }
+        l[(i, i)] += 0.5;
+    }
+    l * l.transpose()
+}
+
 /// The closed-form tilt update (`P − c ∘ A`, see `update_tilt`) against the textbook Joseph
 /// form with the explicit gain `K' = D K`, for optimal and reduced bias gains.
 #[test]
@@ -931,15 +944,7 @@ fn tilt_update_equals_the_joseph_form() {
     let mut rng = Rng::new(11);
     for beta in [1.0, 0.3, 0.0] {
         let mut f = Ekf::<f64>::new(EkfSettings::default());
-        // A random symmetric positive definite covariance and lag matrix.
-        let mut l = Mat6::zeros();
-        for i in 0..6 {
-            for j in 0..=i {
-                l[(i, j)] = rng.normal() * 0.1;
-            }
-            l[(i, i)] += 0.5;
-        }
-        f.cov = l * l.transpose();
+        f.cov = random_spd(&mut rng);
         f.lag_j = Matrix3::from_fn(|_, _| rng.normal() * 0.3);
         let p0 = f.cov;
         let s = f.p.up_s;
@@ -974,14 +979,7 @@ fn tilt_update_equals_the_joseph_form() {
 fn rest_update_equals_the_textbook_form() {
     let mut rng = Rng::new(5);
     let mut f = Ekf::<f64>::new(EkfSettings::default());
-    let mut l = Mat6::zeros();
-    for i in 0..6 {
-        for j in 0..=i {
-            l[(i, j)] = rng.normal() * 0.1;
-        }
-        l[(i, i)] += 0.5;
-    }
-    f.cov = l * l.transpose();
+    f.cov = random_spd(&mut rng);
     let p0 = f.cov;
     let mut h = SMatrix::<f64, 3, 6>::zeros();
     for i in 0..3 {
