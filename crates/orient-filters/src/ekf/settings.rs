@@ -44,7 +44,14 @@ pub struct EkfSettings {
     /// in fast motion and needed a fade (20 °/s); with it, the fade only costs inclination
     /// accuracy on BROAD (mean 0.771° without, 0.820° at 100 °/s, 0.84° at 20 °/s).
     pub bias_motion_rate_dps: f64,
-    /// 1-σ of the gyro bias at start, °/s. Default 0.5.
+    /// 1-σ of the gyro bias at start, °/s: the turn-on residual of a consumer MEMS gyro after
+    /// its factory (or the OS's) calibration, typically 0.1–0.3 °/s. It matters beyond the
+    /// start: the bias about the vertical is observable from neither the accelerometer nor the
+    /// heading-only magnetometer update, so its variance stays near this prior and sets how
+    /// fast the heading uncertainty grows (and the magnetometer's weight with it). Chosen by
+    /// leave-one-folder-out and leave-one-group-out over BROAD and the smartphone set
+    /// (`crates/orient-bench/results/logo.md`: every held-out part picks 0.125 or 0.25 from
+    /// 0.125–2). Default 0.25.
     pub gyro_bias_init_dps: f64,
     /// Gyro measurement range, °/s; samples at or beyond it are flagged as saturated and the
     /// attitude covariance is inflated. Default 2000.
@@ -225,7 +232,7 @@ impl Default for EkfSettings {
             gyro_bias_rw_dps_rt_s: 0.002,
             gyro_scale_noise_rt_s: 3e-3,
             bias_motion_rate_dps: f64::INFINITY,
-            gyro_bias_init_dps: 0.5,
+            gyro_bias_init_dps: 0.25,
             gyro_range_dps: 2000.0,
             gyro_saturation_excess: 0.2,
             acc_lpf_tau_s: 2.0,

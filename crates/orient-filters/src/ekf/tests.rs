@@ -460,12 +460,14 @@ fn nees_is_consistent() {
             }
         }
     }
-    // 95 % bounds of the mean of `runs` χ²(6) variables (Wilson–Hilferty approximation).
+    // Bounds of the mean of `runs` χ²(6) variables (Wilson–Hilferty approximation), 95 % for
+    // the three checkpoints together (Bonferroni: 98.3 % each, z = 2.394).
     let dof = 6.0 * runs as f64;
     let wh = |z: f64| dof * (1.0 - 2.0 / (9.0 * dof) + z * (2.0 / (9.0 * dof)).sqrt()).powi(3);
-    let (lo, hi) = (wh(-1.96) / runs as f64, wh(1.96) / runs as f64);
+    let z = 2.394;
+    let (lo, hi) = (wh(-z) / runs as f64, wh(z) / runs as f64);
     std::println!(
-        "mean NEES over {runs} runs at 10/20/30 s: {:.2} / {:.2} / {:.2} (95 % bounds [{lo:.2}, {hi:.2}], 6 states)",
+        "mean NEES over {runs} runs at 10/20/30 s: {:.2} / {:.2} / {:.2} (joint 95 % bounds [{lo:.2}, {hi:.2}], 6 states)",
         sum[0] / runs as f64,
         sum[1] / runs as f64,
         sum[2] / runs as f64
