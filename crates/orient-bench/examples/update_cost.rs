@@ -4,7 +4,8 @@
 //!
 //! `cargo run --release -p orient-bench --example update_cost -- [TRIAL.csv] [REPS] [WHICH]`
 //!
-//! WHICH: `all` (default), `f64`, `f32`, `6d` or `nolag` — one variant alone, e.g. for
+//! WHICH: `all` (default), `f64`, `f32`, `6d`, `nolag` or `smooth` (the offline smoother,
+//! f64, whole log per pass) — one variant alone, e.g. for
 //! `valgrind --tool=callgrind --toggle-collect='*update_cost::run*'`, whose instruction count
 //! divided by `REPS · samples` is the load-independent cost per update.
 //!
@@ -29,6 +30,16 @@ fn run<T: Real>(samples: &[ImuSample<T>], settings: EkfSettings, reps: usize) ->
         for s in samples {
             black_box(f.update(black_box(s)));
         }
+    }
+    t0.elapsed().as_secs_f64() / (reps * samples.len()) as f64
+}
+
+#[inline(never)]
+fn run_smooth(samples: &[ImuSample<f64>], reps: usize) -> f64 {
+    let st = EkfSettings::offline_with_frame(EarthFrame::Enu);
+    let t0 = Instant::now();
+    for _ in 0..reps {
+        black_box(orient_filters::smoother::smooth(st, black_box(samples)));
     }
     t0.elapsed().as_secs_f64() / (reps * samples.len()) as f64
 }
@@ -74,6 +85,12 @@ fn main() {
         println!(
             "ekf 6D f64: {:.0} ns/sample",
             1e9 * run(&s64, st.without_mag(), reps)
+        );
+    }
+    if want("smooth") {
+        println!(
+            "ekf smoother 9D f64: {:.0} ns/sample",
+            1e9 * run_smooth(&s64, reps)
         );
     }
     if want("nolag") {

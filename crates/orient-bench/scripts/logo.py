@@ -13,7 +13,8 @@ are grouped by kind (undisturbed rotation, undisturbed translation, disturbed) a
 trials by phone model (the sensor, which is what a user changes) and, separately, by motion.
 
 Usage (standard library only):
-    python3 logo.py [--sweep PATH] [--out FILE.md] DIR... [--param NAME=v1,v2,...]...
+    python3 logo.py [--sweep PATH] [--out FILE.md] [--smooth] DIR... [--param NAME=v1,v2,...]...
+        [--default NAME=VALUE]...
 Without --param, the settings listed in DEFAULT_GRID are checked.
 """
 import argparse
@@ -69,8 +70,8 @@ def kind_groups(folder, trial):
     return [("sensor", f"phone:{phone}"), ("motion", f"phone:{motion}")]
 
 
-def run_sweep(sweep, dirs, name, values):
-    cmd = [sweep, *dirs, "--trials", "--grid", f"{name}={values}"]
+def run_sweep(sweep, dirs, name, values, smooth=False):
+    cmd = [sweep, *dirs, "--trials", "--grid", f"{name}={values}"] + (["--smooth"] if smooth else [])
     out = subprocess.run(cmd, capture_output=True, text=True, check=True).stdout
     res = collections.defaultdict(dict)  # value -> (folder, trial) -> total
     value = folder = None
@@ -141,6 +142,8 @@ def main():
     ap.add_argument("--sweep", default=os.path.join(here, "../../../target/release/examples/sweep"))
     ap.add_argument("--out")
     ap.add_argument("--param", action="append", default=[])
+    ap.add_argument("--smooth", action="store_true", help="check the offline smoother's settings")
+    ap.add_argument("--default", action="append", default=[], help="NAME=VALUE: the default to compare with")
     ap.add_argument("dirs", nargs="+")
     a = ap.parse_args()
     if not os.path.exists(a.sweep):
@@ -151,8 +154,9 @@ def main():
            ""]
     for name, values in grid.items():
         print(f"sweeping {name} = {values}", file=sys.stderr)
-        res = run_sweep(a.sweep, a.dirs, name, values)
-        out += analyse(name, res, DEFAULTS.get(name, ""))
+        res = run_sweep(a.sweep, a.dirs, name, values, a.smooth)
+        defaults = dict(DEFAULTS, **dict(d.split("=", 1) for d in a.default))
+        out += analyse(name, res, defaults.get(name, ""))
     text = "\n".join(out) + "\n"
     if a.out:
         with open(a.out, "w") as f:

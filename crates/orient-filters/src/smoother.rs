@@ -20,7 +20,7 @@
 //! from the future samples.
 
 use crate::ekf::{
-    Ekf, EkfSettings, Mat6, StepRecord, Vec6, floors, reported_att_cov, sigma_rpy,
+    Ekf, EkfSettings, Mat6, StepRecord, Vec6, exp_small, floors, reported_att_cov, sigma_rpy,
     sigma_tilt_heading,
 };
 use alloc::vec::Vec;
@@ -40,6 +40,8 @@ pub struct RtsSmoother<T: Real> {
     /// [`Self::finish`] runs the forward pass again with the delay the first pass ended on,
     /// so that the whole log is smoothed with the delay learnt from the log itself.
     replay: Option<Replay<T>>,
+    /// The record of a step of the delay-learning pass (not kept).
+    scratch: StepRecord<T>,
 }
 
 /// What [`RtsSmoother::finish`] needs to run the forward pass again.
@@ -62,19 +64,24 @@ impl<T: Real> RtsSmoother<T> {
                 samples: Vec::new(),
                 aids: Vec::new(),
             }),
+            scratch: StepRecord::default(),
         }
     }
 
     /// Feeds one sample through the forward filter and returns its (causal) estimate.
     pub fn push(&mut self, sample: &ImuSample<T>) -> Estimate<T> {
-        let mut rec = StepRecord::default();
-        let e = self.ekf.update_recorded(sample, &mut rec);
-        self.records.push(rec);
-        self.forward.push(e);
-        self.acc.push(sample.acc);
-        if let Some(r) = self.replay.as_mut() {
+        let e = if let Some(r) = self.replay.as_mut() {
+            // This pass only learns the delay: [`Self::finish`] records the pass it smooths.
             r.samples.push(*sample);
-        }
+            self.ekf.update_recorded(sample, &mut self.scratch)
+        } else {
+            let mut rec = StepRecord::default();
+            let e = self.ekf.update_recorded(sample, &mut rec);
+            self.records.push(rec);
+            self.acc.push(sample.acc);
+            e
+        };
+        self.forward.push(e);
         e
     }
 
@@ -106,6 +113,9 @@ impl<T: Real> RtsSmoother<T> {
             let mut settings = *self.ekf.settings();
             settings.mag_delay_s = self.ekf.mag_delay_s().f64();
             let mut again = Self::new(settings);
+            again.records.reserve(samples.len());
+            again.forward.reserve(samples.len());
+            again.acc.reserve(samples.len());
             let mut next_aid = aids.iter().peekable();
             for (k, x) in samples.iter().enumerate() {
                 while let Some((_, t, v)) = next_aid.next_if(|a| a.0 <= k) {
@@ -171,24 +181,61 @@ fn backward_step<T: Real>(
     b_s: &Vector3<T>,
     p_s: &Mat6<T>,
 ) -> Option<(UnitQuaternion<T>, Vector3<T>, Mat6<T>)> {
-    let mut phi = Mat6::<T>::identity();
-    phi.fixed_view_mut::<3, 3>(0, 3)
-        .copy_from(&next.phi_theta_b);
+    // Φ P_upd with Φ = [[I, Φ_θb], [0, I]]: only the attitude rows change.
+    let mut phi_p = cur.p_upd;
+    let ptb = next.phi_theta_b;
+    for c in 0..6 {
+        for r in 0..3 {
+            let mut v = phi_p[(r, c)];
+            for k in 0..3 {
+                v += ptb[(r, k)] * cur.p_upd[(3 + k, c)];
+            }
+            phi_p[(r, c)] = v;
+        }
+    }
     // Cᵀ = P_pred⁻¹ Φ P_upd (both covariances symmetric).
     let chol = next.p_pred.cholesky()?;
-    let ct = chol.solve(&(phi * cur.p_upd));
+    let ct = chol.solve(&phi_p);
     let c = ct.transpose();
-    let dtheta = (q_s * next.q_pred.inverse()).scaled_axis();
+    let dtheta = log_small(&(q_s * next.q_pred.inverse()));
     let db = b_s - next.b_pred;
     let d = Vec6::new(dtheta.x, dtheta.y, dtheta.z, db.x, db.y, db.z);
     let dx = c * d;
-    let dq = UnitQuaternion::from_scaled_axis(Vector3::new(dx[0], dx[1], dx[2]));
+    let dq = exp_small(&Vector3::new(dx[0], dx[1], dx[2]));
     let q = dq * cur.q_upd;
     let b = cur.b_upd + Vector3::new(dx[3], dx[4], dx[5]);
-    let mut p = cur.p_upd + c * (p_s - next.p_pred) * ct;
-    p = (p + p.transpose()) * T::c(0.5);
+    // P_upd + C (P_s − P_pred) Cᵀ, the symmetric result from its upper triangle.
+    let e = c * (p_s - next.p_pred);
+    let mut p = cur.p_upd;
+    for col in 0..6 {
+        for row in 0..=col {
+            let mut v = T::zero();
+            for k in 0..6 {
+                v += e[(row, k)] * c[(col, k)];
+            }
+            let v = p[(row, col)] + v;
+            p[(row, col)] = v;
+            p[(col, row)] = v;
+        }
+    }
     let ok = dx.iter().all(|x| x.is_finite()) && p.iter().all(|x| x.is_finite());
     ok.then_some((q, b, p))
+}
+
+/// `Log(q)`, the rotation vector of a unit quaternion: for the small rotations between the
+/// smoothed and the predicted attitude (`|v| < 0.01 |w|`) the series
+/// `2 v/w (1 − t²/3 + t⁴/5)`, `t = |v|/|w|` (truncation below `t⁶/7 < 2·10⁻¹³`), without
+/// trigonometric calls; otherwise the exact logarithm.
+fn log_small<T: Real>(q: &UnitQuaternion<T>) -> Vector3<T> {
+    let (w, v) = (q.w, q.imag());
+    let (w, v) = if w < T::zero() { (-w, -v) } else { (w, v) };
+    let n2 = v.norm_squared();
+    if n2 < T::c(1e-4) * w * w {
+        let t2 = n2 / (w * w);
+        v * (T::c(2.0) / w * (T::one() - t2 / T::c(3.0) + t2 * t2 / T::c(5.0)))
+    } else {
+        q.scaled_axis()
+    }
 }
 
 /// Smooths a whole recorded log: forward EKF, then the RTS backward pass.
@@ -273,6 +320,26 @@ mod tests {
     #[test]
     fn smoother_beats_filter_f32() {
         smoother_beats_filter::<f32>();
+    }
+
+    #[test]
+    fn log_small_matches_scaled_axis() {
+        let mut rng = Rng::new(3);
+        for scale in [1e-8, 1e-4, 5e-3, 0.05, 2.0] {
+            for _ in 0..200 {
+                let v = rng.vec3(scale);
+                for q in [
+                    UnitQuaternion::from_scaled_axis(v),
+                    // The same rotation with the opposite sign of the quaternion.
+                    UnitQuaternion::new_unchecked(
+                        -UnitQuaternion::from_scaled_axis(v).into_inner(),
+                    ),
+                ] {
+                    let err = (log_small(&q) - q.scaled_axis()).norm();
+                    assert!(err < 1e-12, "scale {scale}: {err}");
+                }
+            }
+        }
     }
 
     #[test]

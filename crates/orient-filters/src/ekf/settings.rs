@@ -291,19 +291,16 @@ impl EkfSettings {
     }
 
     /// The defaults for offline smoothing ([`crate::smoother`]) in an earth frame: as
-    /// [`Self::with_frame`] but with the magnetometer heading trusted more
-    /// ([`Self::mag_heading_noise_deg_rt_hz`] = [`Self::OFFLINE_MAG_HEADING_NOISE_DEG_RT_HZ`]).
-    /// A causal filter must average the magnetometer heading over a long time because each
-    /// heading error it accepts stays in the estimate until later samples correct it; the
-    /// smoother also averages over the future, so a shorter heading time constant (≈ 7 s
-    /// instead of ≈ 15 s) costs less noise and follows real heading changes better. On BROAD
-    /// the smoothed mean heading error drops from 2.18° to 1.94° with it, below the forward
-    /// filter's 2.04° (measured with the session-2 defaults). And with a larger gyro bias
-    /// random walk ([`Self::OFFLINE_GYRO_BIAS_RW_DPS_RT_S`]).
+    /// [`Self::with_frame`] but with the magnetometer's consistency weighted more
+    /// ([`Self::mag_consistency_gain`] = [`Self::OFFLINE_MAG_CONSISTENCY_GAIN`]), the heading
+    /// noise density of session 2's smoother ([`Self::OFFLINE_MAG_HEADING_NOISE_DEG_RT_HZ`]; with
+    /// the consistency term it no longer matters: 0.07 and 0.3 give the same means within
+    /// 0.01°) and a larger gyro bias random walk ([`Self::OFFLINE_GYRO_BIAS_RW_DPS_RT_S`]).
     pub fn offline_with_frame(frame: EarthFrame) -> Self {
         Self {
             mag_heading_noise_deg_rt_hz: Self::OFFLINE_MAG_HEADING_NOISE_DEG_RT_HZ,
             gyro_bias_rw_dps_rt_s: Self::OFFLINE_GYRO_BIAS_RW_DPS_RT_S,
+            mag_consistency_gain: Self::OFFLINE_MAG_CONSISTENCY_GAIN,
             ..Self::with_frame(frame)
         }
     }
@@ -312,12 +309,24 @@ impl EkfSettings {
     /// carries the bias of the end of the log back to its start; with the causal filter's
     /// small random walk that bias is one constant for the whole log, and a bias error learnt
     /// in motion (0.7 °/s on a smartphone in a pocket) became a heading drift of 60° at the
-    /// start. A larger walk lets the smoothed bias follow the data: smartphones 10.2° → 6.2°,
-    /// BROAD 1.91° → 2.13° (0.03: 6.6 / 2.06; 0.1: 6.3 / 2.24). Default 0.05.
-    pub const OFFLINE_GYRO_BIAS_RW_DPS_RT_S: f64 = 0.05;
+    /// start. A larger walk lets the smoothed bias follow the data. With
+    /// [`Self::OFFLINE_MAG_CONSISTENCY_GAIN`] (smoothed means, BROAD / smartphones): 0.01 gives
+    /// 1.77 / 6.31, 0.03 gives 1.90 / 5.22, 0.05 gives 1.99 / 5.21, 0.1 gives 2.08 / 5.66.
+    /// BROAD alone would choose 0.01 (held-out smartphones 6.31), the smartphones 0.05
+    /// (held-out BROAD 1.99); 0.03 lies between, where both are good. Default 0.03.
+    pub const OFFLINE_GYRO_BIAS_RW_DPS_RT_S: f64 = 0.03;
 
     /// Magnetometer heading noise density of [`Self::offline_with_frame`], °/√Hz.
     pub const OFFLINE_MAG_HEADING_NOISE_DEG_RT_HZ: f64 = 0.07;
+
+    /// Weight of the field-heading wander in the smoother ([`Self::mag_consistency_gain`] of
+    /// [`Self::offline_with_frame`]). The smoother gains from weighting an inconsistent field
+    /// down more than the causal filter does (0.1): smoothed means over 0.1 / 0.2 / 0.4 / 0.8 /
+    /// 1.6 / 3.2 are 2.13 / 2.06 / 2.01 / 1.97 / 1.96 / 1.97 on BROAD and 5.39 / 5.26 / 5.20 /
+    /// 5.23 / 5.35 / 5.57 on the smartphones; every held-out folder, BROAD kind, phone model
+    /// and motion chooses 0.2–1.6 from the rest, 0.4 or 0.8 in 15 of 17 cases
+    /// (`scripts/logo.py --smooth`). Default 0.6, between the two.
+    pub const OFFLINE_MAG_CONSISTENCY_GAIN: f64 = 0.6;
 
     /// The default settings without magnetometer (6D).
     pub fn without_mag(mut self) -> Self {
