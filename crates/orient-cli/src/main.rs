@@ -7,7 +7,6 @@
 #[macro_use]
 mod report;
 mod cmd;
-mod filters;
 mod progress;
 mod signals;
 

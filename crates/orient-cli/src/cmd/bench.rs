@@ -1,8 +1,8 @@
 //! `orient bench broad DIR`: the BROAD benchmark over a folder of trials.
 
-use crate::filters::{FILTERS, FilterChoice};
 use crate::progress;
 use anyhow::{Context, Result, bail};
+use orient::{FILTERS, FilterChoice};
 use orient_bench::broad::{self, Report};
 use orient_bench::trial::{Trial, trial_files};
 use orient_core::UnitQuaternion;

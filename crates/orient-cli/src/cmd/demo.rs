@@ -1,9 +1,9 @@
 //! `orient demo`: the README's main job — fuse the bundled real IMU log and score every filter
 //! against its optical reference.
 
-use super::fuse::{EstimateWriter, Score};
-use crate::filters::{FILTERS, FilterChoice};
 use anyhow::{Context, Result};
+use orient::{CsvEstimateWriter as EstimateWriter, EstimateSink, Score};
+use orient::{FILTERS, FilterChoice};
 use orient_core::filter::OrientationFilter;
 use orient_core::frame::EarthFrame;
 use orient_io::log::{LogReader, ReadOptions};

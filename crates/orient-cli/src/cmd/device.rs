@@ -7,9 +7,9 @@
 //! 1.6, "Binary packet structure" and the register map of `um7.svd`); this module only wires
 //! them to files and the terminal.
 
-use crate::filters::{FILTERS, FilterChoice};
 use crate::progress;
 use anyhow::{Context, Result, anyhow, bail};
+use orient::{FILTERS, FilterChoice};
 use orient_calib::mag::{Um7BiasOrder, Um7ExportOptions, um7_listing, um7_registers};
 use orient_core::UnitQuaternion;
 use orient_core::attitude::{Euler, angle_between, quat_to_wxyz};

@@ -85,14 +85,7 @@ pub struct Args {
 }
 
 /// Names of the velocity columns in an earth frame (the order of the frame's axes).
-pub fn velocity_columns(frame: orient_core::frame::EarthFrame) -> [&'static str; 3] {
-    use orient_core::frame::EarthFrame;
-    match frame {
-        EarthFrame::Ned => ["vel_n_m_s", "vel_e_m_s", "vel_d_m_s"],
-        EarthFrame::Enu => ["vel_e_m_s", "vel_n_m_s", "vel_u_m_s"],
-        EarthFrame::Nwu => ["vel_n_m_s", "vel_w_m_s", "vel_u_m_s"],
-    }
-}
+pub use orient::velocity::velocity_columns;
 
 fn config(a: &Args) -> Result<SimConfig> {
     let mut cfg = match &a.config {

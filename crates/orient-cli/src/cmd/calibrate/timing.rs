@@ -1,7 +1,6 @@
 //! `orient calibrate timing`: the magnetometer's delay behind the gyro, from motion data alone.
 
 use crate::cmd::common::InputOpts;
-use crate::cmd::fuse::open_input;
 use crate::progress;
 use anyhow::{Context, Result, bail};
 use orient_calib::timing::{DelayConfig, estimate_mag_delay};
@@ -54,7 +53,7 @@ pub fn run(a: Args) -> Result<()> {
             bail!("{name} must be a positive number of milliseconds, not {v}");
         }
     }
-    let (mut reader, model) = open_input(&a.input, &a.input_opts, a.cal.as_deref())?;
+    let (mut reader, model) = a.input_opts.spec().open(&a.input, a.cal.as_deref())?;
     let name = a.input.display().to_string();
     if reader.columns().mag.is_none() {
         bail!(

@@ -1,4 +1,12 @@
 //! Every orientation filter by name, behind the one trait.
+//!
+//! ```
+//! use orient::{EarthFrame, FilterChoice};
+//! let mut f = FilterChoice::new("ekf", EarthFrame::Ned).build().unwrap();
+//! let s = orient::ImuSample::new(0.0, orient::Vector3::zeros(), orient::Vector3::new(0.0, 0.0, -9.81));
+//! let e = f.update(&s);
+//! assert!(e.q.w.is_finite());
+//! ```
 
 use anyhow::{Result, bail};
 use orient_core::filter::OrientationFilter;
@@ -34,6 +42,16 @@ pub struct FilterChoice {
 }
 
 impl FilterChoice {
+    /// The filter `name` in `frame`, 9D (with the magnetometer), default settings.
+    pub fn new(name: &str, frame: EarthFrame) -> Self {
+        Self {
+            name: name.into(),
+            frame,
+            use_mag: true,
+            ekf_overrides: Vec::new(),
+        }
+    }
+
     /// The EKF settings this choice describes.
     pub fn ekf_settings(&self) -> Result<EkfSettings> {
         self.settings_from(EkfSettings::with_frame(self.frame))
