@@ -26,6 +26,7 @@
 //! # Ok::<(), anyhow::Error>(())
 //! ```
 
+pub mod calibrate;
 pub mod filters;
 pub mod fuse;
 pub mod input;
@@ -34,6 +35,29 @@ pub mod sink;
 pub mod velocity;
 
 pub use filters::{FILTERS, FilterChoice};
+
+/// The text of an error and its causes, each once (a cause whose text the message already
+/// contains, as many error types print their source, is not repeated): what `orient` prints
+/// after `error: `.
+///
+/// ```
+/// let e = anyhow::anyhow!("disk full").context("cannot write out.csv");
+/// assert_eq!(orient::error_text(&e), "cannot write out.csv: disk full");
+/// ```
+pub fn error_text(e: &anyhow::Error) -> String {
+    let mut text = String::new();
+    for cause in e.chain() {
+        let c = cause.to_string();
+        if text.contains(&c) {
+            continue;
+        }
+        if !text.is_empty() {
+            text.push_str(": ");
+        }
+        text.push_str(&c);
+    }
+    text
+}
 pub use fuse::{FuseOptions, FuseReport, Fuser, LogFuse, fuse_log, fuse_samples};
 pub use input::InputSpec;
 pub use score::{Score, UnitCheck};

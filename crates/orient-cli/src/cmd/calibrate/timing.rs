@@ -3,7 +3,7 @@
 use crate::cmd::common::InputOpts;
 use crate::progress;
 use anyhow::{Context, Result, bail};
-use orient_calib::timing::{DelayConfig, estimate_mag_delay};
+use orient_calib::timing::DelayConfig;
 use orient_core::Vector3;
 use orient_io::log::units::ColumnUnit;
 use std::path::PathBuf;
@@ -87,47 +87,10 @@ pub fn run(a: Args) -> Result<()> {
         horizon_s: a.horizon_ms * 1e-3,
         ..DelayConfig::default()
     };
-    let e = estimate_mag_delay(&t_s, &gyr, &mag, &cfg)
+    let (_, report) = orient::calibrate::mag_delay(&t_s, &gyr, &mag, &cfg, &name)
         .with_context(|| format!("magnetometer delay from {name}"))?;
-    let rate = if t_s.len() >= 2 {
-        (t_s.len() - 1) as f64 / (t_s[t_s.len() - 1] - t_s[0])
-    } else {
-        f64::NAN
-    };
-    say!(
-        "magnetometer delay behind the gyro: {:.2} ± {:.2} ms (1σ; {:.2} samples at {:.1} Hz)",
-        e.delay_s * 1e3,
-        e.sigma_s * 1e3,
-        e.delay_s * rate,
-        rate
-    );
-    say!(
-        "  field-constancy residual {:.2} % of the field at that delay, {:.2} % without \
-         compensation ({} sample pairs {:.0} ms apart)",
-        e.residual_rel * 100.0,
-        e.residual_rel_at_zero * 100.0,
-        e.pairs,
-        a.horizon_ms
-    );
-    // Within 2σ of zero (no evidence of a delay), or under a tenth of a sample (nothing a
-    // filter would gain): no change to suggest.
-    let within = e.delay_s.abs() <= 2.0 * e.sigma_s;
-    if within || (e.delay_s * rate).abs() < 0.1 {
-        say!(
-            "the delay is consistent with zero ({:.2} ms is {}): no compensation needed, keep \
-             mag_delay_s at 0",
-            e.delay_s * 1e3,
-            if within {
-                format!("within 2σ = {:.2} ms of zero", 2.0 * e.sigma_s * 1e3)
-            } else {
-                format!("{:.2} of a sample", (e.delay_s * rate).abs())
-            }
-        );
-    } else {
-        say!(
-            "use it with: orient fuse {name} -o OUT.csv --set mag_delay_s={:.4}",
-            e.delay_s
-        );
+    for line in report {
+        say!("{line}");
     }
     Ok(())
 }

@@ -1,0 +1,1039 @@
+//! The Python extension `orient._orient`: the [`orient`] facade on numpy arrays. The public
+//! Python API (argument checks, result classes, docstrings) is `python/orient/__init__.py`;
+//! this module does the work, with the GIL released, and turns every error into a Python
+//! exception (a panic included: it never crosses into the interpreter).
+
+use numpy::{
+    PyArray1, PyArray2, PyArrayMethods, PyReadonlyArray1, PyReadonlyArray2, PyUntypedArrayMethods,
+};
+use orient::orient_core::attitude::quat_to_wxyz;
+use orient::orient_io::log::LogError;
+use orient::sink::{FLAG_NAMES, flag_values};
+use orient::{
+    CalFile, EarthFrame, Estimate, Euler, FuseOptions, Fuser, ImuModel, ImuSample, InputSpec,
+    LogFuse, OrientationFilter, Vector3,
+};
+use pyo3::exceptions::PyValueError;
+use pyo3::prelude::*;
+use pyo3::types::{PyBytes, PyDict, PyList};
+use std::borrow::Cow;
+use std::panic::{AssertUnwindSafe, catch_unwind};
+use std::path::PathBuf;
+
+pyo3::create_exception!(
+    _orient,
+    OrientError,
+    PyValueError,
+    "An error of orient: bad input data, a log or calibration file that cannot be read (with \
+     `file`, `line` and `column` where they are known)."
+);
+
+/// Runs `f` without the GIL, a panic turned into an error.
+fn work<T: Send>(py: Python<'_>, f: impl FnOnce() -> anyhow::Result<T> + Send) -> PyResult<T> {
+    let r = py.detach(|| match catch_unwind(AssertUnwindSafe(f)) {
+        Ok(r) => r,
+        Err(p) => {
+            let what = p
+                .downcast_ref::<&str>()
+                .map(|s| s.to_string())
+                .or_else(|| p.downcast_ref::<String>().cloned())
+                .unwrap_or_else(|| "unknown".into());
+            Err(anyhow::anyhow!("internal error (please report it): {what}"))
+        }
+    });
+    r.map_err(|e| to_py(py, &e))
+}
+
+/// The file, line and column a log error names.
+fn log_place(e: &LogError) -> (Option<PathBuf>, Option<u64>, Option<String>) {
+    use LogError::*;
+    let col = match e {
+        NotUtf8 { column, .. }
+        | MissingColumn { column, .. }
+        | DuplicateColumn { column, .. }
+        | EmptyField { column, .. }
+        | NonNumeric { column, .. }
+        | NotFinite { column, .. }
+        | NonIncreasingTime { column, .. }
+        | BadFlag { column, .. }
+        | BadQuaternion { column, .. } => Some(column.clone()),
+        _ => None,
+    };
+    let path = match e {
+        Io { path, .. }
+        | Csv { path, .. }
+        | LineTooLong { path, .. }
+        | NotUtf8 { path, .. }
+        | Empty { path }
+        | MissingColumn { path, .. }
+        | DuplicateColumn { path, .. }
+        | InconsistentUnits { path, .. }
+        | NoTime { path, .. }
+        | FieldCount { path, .. }
+        | EmptyField { path, .. }
+        | NonNumeric { path, .. }
+        | NotFinite { path, .. }
+        | NonIncreasingTime { path, .. }
+        | BadFlag { path, .. }
+        | BadQuaternion { path, .. }
+        | BadOption { path, .. }
+        | BadRow { path, .. } => Some(path.clone()),
+        _ => None,
+    };
+    (path, e.line(), col)
+}
+
+/// The message of an error with its causes, each once (as the command line prints it).
+fn error_text(e: &anyhow::Error) -> String {
+    let mut text = String::new();
+    for cause in e.chain() {
+        let c = cause.to_string();
+        if text.contains(&c) {
+            continue;
+        }
+        if !text.is_empty() {
+            text.push_str(": ");
+        }
+        text.push_str(&c);
+    }
+    text
+}
+
+/// An [`OrientError`] with `file`, `line`, `column` (None where unknown).
+fn to_py(py: Python<'_>, e: &anyhow::Error) -> PyErr {
+    let err = OrientError::new_err(error_text(e));
+    let (file, line, column) = e
+        .chain()
+        .find_map(|c| c.downcast_ref::<LogError>())
+        .map(log_place)
+        .unwrap_or_default();
+    let v = err.value(py);
+    let file = file.map(|p| p.display().to_string());
+    let _ = v.setattr("file", file);
+    let _ = v.setattr("line", line);
+    let _ = v.setattr("column", column);
+    err
+}
+
+fn bad(msg: impl Into<String>) -> PyErr {
+    PyValueError::new_err(msg.into())
+}
+
+fn parse_frame(s: &str) -> PyResult<EarthFrame> {
+    EarthFrame::parse(s).ok_or_else(|| bad(format!("unknown frame `{s}` (ned, enu, nwu)")))
+}
+
+/// An N×3 float64 array as a row-major slice (borrowed when contiguous).
+fn rows3<'a>(
+    name: &str,
+    a: &'a PyReadonlyArray2<'_, f64>,
+    n: Option<usize>,
+) -> PyResult<Cow<'a, [f64]>> {
+    let shape = a.shape();
+    if shape[1] != 3 || n.is_some_and(|n| shape[0] != n) {
+        return Err(bad(format!(
+            "{name} must be an N×3 array{}, got shape ({}, {})",
+            n.map_or(String::new(), |n| format!(" with N = {n}")),
+            shape[0],
+            shape[1]
+        )));
+    }
+    Ok(match a.as_slice() {
+        Ok(s) => Cow::Borrowed(s),
+        Err(_) => Cow::Owned(a.as_array().iter().copied().collect()),
+    })
+}
+
+fn vec1<'a>(name: &str, a: &'a PyReadonlyArray1<'_, f64>, n: usize) -> PyResult<Cow<'a, [f64]>> {
+    if a.len() != n {
+        return Err(bad(format!(
+            "{name} must have N = {n} values, got {}",
+            a.len()
+        )));
+    }
+    Ok(match a.as_slice() {
+        Ok(s) => Cow::Borrowed(s),
+        Err(_) => Cow::Owned(a.as_array().iter().copied().collect()),
+    })
+}
+
+fn v3(s: &[f64], i: usize) -> Vector3<f64> {
+    Vector3::new(s[3 * i], s[3 * i + 1], s[3 * i + 2])
+}
+
+/// The time stamps: `t_s`, or `t0 + i / rate_hz`.
+fn times(
+    n: usize,
+    t_s: Option<&[f64]>,
+    rate_hz: Option<f64>,
+    t0: f64,
+) -> Result<Cow<'_, [f64]>, String> {
+    match (t_s, rate_hz) {
+        (Some(_), Some(_)) => {
+            Err("give t_s or rate_hz, not both (the time stamps give the rate)".into())
+        }
+        (None, None) => Err("give t_s (time stamps, s) or rate_hz (the sampling rate)".into()),
+        (None, Some(r)) => {
+            if !(r.is_finite() && r > 0.0) {
+                return Err(format!("rate_hz must be a positive number of Hz, not {r}"));
+            }
+            Ok(Cow::Owned((0..n).map(|i| t0 + i as f64 / r).collect()))
+        }
+        (Some(t), None) => {
+            for i in 0..n {
+                if !t[i].is_finite() {
+                    return Err(format!("t_s[{i}] is {}: time stamps must be finite", t[i]));
+                }
+                if i > 0 && t[i] <= t[i - 1] {
+                    return Err(format!(
+                        "t_s[{i}] = {} does not increase (t_s[{}] = {}): time stamps must increase strictly",
+                        t[i],
+                        i - 1,
+                        t[i - 1]
+                    ));
+                }
+            }
+            Ok(Cow::Borrowed(t))
+        }
+    }
+}
+
+/// The samples of the arrays, checked: gyro and accelerometer rows finite; a magnetometer
+/// row with a NaN (or any non-finite value) is a row without a magnetometer sample.
+fn samples(
+    t: &[f64],
+    gyr: &[f64],
+    acc: &[f64],
+    mag: Option<&[f64]>,
+    temp: Option<&[f64]>,
+) -> Result<Vec<ImuSample<f64>>, String> {
+    let axis = ["x", "y", "z"];
+    let mut out = Vec::with_capacity(t.len());
+    for (i, &ti) in t.iter().enumerate() {
+        for (name, a) in [("gyr", gyr), ("acc", acc)] {
+            if let Some(k) = (0..3).find(|&k| !a[3 * i + k].is_finite()) {
+                return Err(format!(
+                    "{name}[{i}] ({}) is {}: gyro and accelerometer rows must be finite (only mag \
+                     rows may be NaN: no magnetometer sample on that row)",
+                    axis[k],
+                    a[3 * i + k]
+                ));
+            }
+        }
+        let mut s = ImuSample::new(ti, v3(gyr, i), v3(acc, i));
+        if let Some(m) = mag {
+            let m = v3(m, i);
+            if m.iter().all(|x| x.is_finite()) {
+                s.mag = Some(m);
+            }
+        }
+        if let Some(tc) = temp {
+            s.temp_c = tc[i].is_finite().then_some(tc[i]);
+        }
+        out.push(s);
+    }
+    Ok(out)
+}
+
+/// The columns of a run of estimates.
+#[derive(Default)]
+struct Columns {
+    t_s: Vec<f64>,
+    quat: Vec<f64>,
+    euler: Vec<f64>,
+    sigma: Vec<f64>,
+    bias: Vec<f64>,
+    lin_acc: Vec<f64>,
+    lin_acc_earth: Vec<f64>,
+    flags: [Vec<bool>; 6],
+}
+
+impl Columns {
+    fn with_capacity(n: usize) -> Self {
+        Self {
+            t_s: Vec::with_capacity(n),
+            quat: Vec::with_capacity(4 * n),
+            euler: Vec::with_capacity(3 * n),
+            sigma: Vec::with_capacity(3 * n),
+            bias: Vec::with_capacity(3 * n),
+            lin_acc: Vec::with_capacity(3 * n),
+            lin_acc_earth: Vec::with_capacity(3 * n),
+            flags: std::array::from_fn(|_| Vec::with_capacity(n)),
+        }
+    }
+
+    /// One estimate in the units of `orient fuse`'s output columns.
+    fn push(&mut self, t_s: f64, e: &Estimate<f64>) {
+        self.t_s.push(t_s);
+        self.quat.extend(quat_to_wxyz(&e.q));
+        self.euler.extend(Euler::from_quaternion(&e.q).to_degrees());
+        let deg3 = |v: Option<Vector3<f64>>| match v {
+            Some(v) => [v.x.to_degrees(), v.y.to_degrees(), v.z.to_degrees()],
+            None => [f64::NAN; 3],
+        };
+        self.sigma.extend(deg3(e.sigma_rpy));
+        self.bias.extend(deg3(e.gyro_bias));
+        self.lin_acc.extend(e.lin_acc_body.iter());
+        self.lin_acc_earth.extend(e.lin_acc_earth.iter());
+        for (f, b) in self.flags.iter_mut().zip(flag_values(e)) {
+            f.push(b);
+        }
+    }
+
+    fn into_dict(self, py: Python<'_>) -> PyResult<Bound<'_, PyDict>> {
+        let n = self.t_s.len();
+        let d = PyDict::new(py);
+        let arr = |v: Vec<f64>, w: usize| PyArray1::from_vec(py, v).reshape([n, w]);
+        d.set_item("t_s", PyArray1::from_vec(py, self.t_s))?;
+        d.set_item("quat", arr(self.quat, 4)?)?;
+        d.set_item("euler_deg", arr(self.euler, 3)?)?;
+        d.set_item("sigma_deg", arr(self.sigma, 3)?)?;
+        d.set_item("gyro_bias", arr(self.bias, 3)?)?;
+        d.set_item("lin_acc", arr(self.lin_acc, 3)?)?;
+        d.set_item("lin_acc_earth", arr(self.lin_acc_earth, 3)?)?;
+        let flags = PyDict::new(py);
+        for (name, f) in FLAG_NAMES.iter().zip(self.flags) {
+            flags.set_item(name, PyArray1::from_vec(py, f))?;
+        }
+        d.set_item("flags", flags)?;
+        Ok(d)
+    }
+}
+
+impl orient::EstimateSink for Columns {
+    fn write(&mut self, t_s: f64, e: &Estimate<f64>) -> anyhow::Result<()> {
+        self.push(t_s, e);
+        Ok(())
+    }
+
+    fn finish(self: Box<Self>) -> anyhow::Result<()> {
+        Ok(())
+    }
+}
+
+/// `k=v` settings from a dict of physical values, with the names of `--set`.
+fn settings_list(settings: Option<&Bound<'_, PyDict>>) -> PyResult<Vec<String>> {
+    let mut out = Vec::new();
+    if let Some(d) = settings {
+        for (k, v) in d.iter() {
+            let k: String = k.extract()?;
+            let v = if let Ok(b) = v.extract::<bool>() {
+                b.to_string()
+            } else if let Ok(x) = v.extract::<f64>() {
+                format!("{x:?}")
+            } else {
+                v.str()?.to_string()
+            };
+            out.push(format!("{k}={v}"));
+        }
+    }
+    Ok(out)
+}
+
+fn report_dict<'py>(py: Python<'py>, r: &orient::FuseReport) -> PyResult<Bound<'py, PyDict>> {
+    let d = PyDict::new(py);
+    d.set_item("rows", r.score.rows)?;
+    d.set_item("scored", r.score.scored)?;
+    d.set_item("rmse_deg", r.score.rmse_deg().map(|v| v.to_vec()))?;
+    d.set_item("mag_delay_s", r.mag_delay_s)?;
+    d.set_item("fixes", r.fixes)?;
+    d.set_item("aid_frame", r.aid_frame.map(|f| f.to_string()))?;
+    let w: Vec<&String> = r.gap_warnings.iter().chain(&r.unit_warnings).collect();
+    d.set_item("warnings", PyList::new(py, w)?)?;
+    Ok(d)
+}
+
+/// Fusion of arrays (see `orient.fuse`).
+#[pyfunction]
+#[pyo3(signature = (gyr, acc, mag, t_s, rate_hz, filter, frame, smooth, use_mag, cal, settings, temp_c))]
+#[allow(clippy::too_many_arguments)]
+fn fuse<'py>(
+    py: Python<'py>,
+    gyr: PyReadonlyArray2<'py, f64>,
+    acc: PyReadonlyArray2<'py, f64>,
+    mag: Option<PyReadonlyArray2<'py, f64>>,
+    t_s: Option<PyReadonlyArray1<'py, f64>>,
+    rate_hz: Option<f64>,
+    filter: &str,
+    frame: &str,
+    smooth: bool,
+    use_mag: bool,
+    cal: Option<PyRef<'py, Calibration>>,
+    settings: Option<&Bound<'py, PyDict>>,
+    temp_c: Option<PyReadonlyArray1<'py, f64>>,
+) -> PyResult<Bound<'py, PyDict>> {
+    let g = rows3("gyr", &gyr, None)?;
+    let n = g.len() / 3;
+    let a = rows3("acc", &acc, Some(n))?;
+    let m = mag.as_ref().map(|m| rows3("mag", m, Some(n))).transpose()?;
+    let t = t_s.as_ref().map(|t| vec1("t_s", t, n)).transpose()?;
+    let tc = temp_c.as_ref().map(|t| vec1("temp_c", t, n)).transpose()?;
+    let opts = FuseOptions {
+        filter: filter.into(),
+        frame: parse_frame(frame)?,
+        ref_frame: None,
+        use_mag,
+        aid: false,
+        smooth,
+        settings: settings_list(settings)?,
+    };
+    let model = cal.as_ref().map(|c| c.model);
+    let cal_path = cal.as_ref().map(|c| c.file.path().to_path_buf());
+    let (cols, report) = work(py, || {
+        let t = times(n, t.as_deref(), rate_hz, 0.0).map_err(anyhow::Error::msg)?;
+        let raw = samples(&t, &g, &a, m.as_deref(), tc.as_deref()).map_err(anyhow::Error::msg)?;
+        let mut fuser = Fuser::new(&opts)?;
+        let mut out = Columns::with_capacity(n);
+        for (i, s) in raw.iter().enumerate() {
+            let s = match (&model, &cal_path) {
+                (Some(md), Some(p)) => {
+                    orient::input::correct_sample_checked(md, s, &format!("row {i}"), p)?
+                }
+                _ => *s,
+            };
+            fuser.push(&s, None, None, None, &mut out)?;
+        }
+        let report = fuser.finish(&mut out, "the arrays")?;
+        Ok((out, report))
+    })?;
+    let d = cols.into_dict(py)?;
+    d.set_item("report", report_dict(py, &report)?)?;
+    Ok(d)
+}
+
+/// `orient fuse` on a log file (see `orient.fuse_log`).
+#[pyfunction]
+#[pyo3(signature = (path, filter, frame, ref_frame, smooth, use_mag, aid, cal, settings, units, columns, rate_hz))]
+#[allow(clippy::too_many_arguments)]
+fn fuse_log<'py>(
+    py: Python<'py>,
+    path: PathBuf,
+    filter: &str,
+    frame: &str,
+    ref_frame: Option<&str>,
+    smooth: bool,
+    use_mag: bool,
+    aid: bool,
+    cal: Option<PathBuf>,
+    settings: Option<&Bound<'py, PyDict>>,
+    units: Option<String>,
+    columns: Option<String>,
+    rate_hz: Option<f64>,
+) -> PyResult<Bound<'py, PyDict>> {
+    let opts = FuseOptions {
+        filter: filter.into(),
+        frame: parse_frame(frame)?,
+        ref_frame: ref_frame.map(parse_frame).transpose()?,
+        use_mag,
+        aid,
+        smooth,
+        settings: settings_list(settings)?,
+    };
+    let spec = InputSpec {
+        units,
+        columns,
+        rate: rate_hz,
+    };
+    let (cols, report, notes) = work(py, || {
+        let job = LogFuse::open(&path, &spec, cal.as_deref(), Fuser::new(&opts)?)?;
+        let notes = job.notes().to_vec();
+        let mut out = Columns::default();
+        let report = job.run(&mut out, &mut || {})?;
+        Ok((out, report, notes))
+    })?;
+    let d = cols.into_dict(py)?;
+    let r = report_dict(py, &report)?;
+    r.set_item("notes", notes)?;
+    d.set_item("report", r)?;
+    Ok(d)
+}
+
+/// A log read into arrays (see `orient.read_log`).
+#[pyfunction]
+#[pyo3(signature = (path, units, columns, rate_hz, cal))]
+fn read_log<'py>(
+    py: Python<'py>,
+    path: PathBuf,
+    units: Option<String>,
+    columns: Option<String>,
+    rate_hz: Option<f64>,
+    cal: Option<PathBuf>,
+) -> PyResult<Bound<'py, PyDict>> {
+    let spec = InputSpec {
+        units,
+        columns,
+        rate: rate_hz,
+    };
+    struct Read {
+        header: Vec<String>,
+        units: [String; 4],
+        rate_hz: Option<f64>,
+        t: Vec<f64>,
+        gyr: Vec<f64>,
+        acc: Vec<f64>,
+        mag: Option<Vec<f64>>,
+        temp: Option<Vec<f64>>,
+        ref_q: Option<Vec<f64>>,
+        movement: Option<Vec<f64>>,
+        warnings: Vec<String>,
+    }
+    let r = work(py, || {
+        let (mut reader, model) = spec.open(&path, cal.as_deref())?;
+        let cols = reader.columns().clone();
+        let u = reader.units();
+        let cal_path = cal.clone().unwrap_or_default();
+        let mut r = Read {
+            header: reader.header().to_vec(),
+            units: [
+                u.time.to_string(),
+                u.gyr.to_string(),
+                u.acc.to_string(),
+                u.mag.to_string(),
+            ],
+            rate_hz: None,
+            t: Vec::new(),
+            gyr: Vec::new(),
+            acc: Vec::new(),
+            mag: cols.mag.as_ref().map(|_| Vec::new()),
+            temp: cols.temp.as_ref().map(|_| Vec::new()),
+            ref_q: cols.ref_q.as_ref().map(|_| Vec::new()),
+            movement: cols.movement.as_ref().map(|_| Vec::new()),
+            warnings: Vec::new(),
+        };
+        for rec in reader.by_ref() {
+            let rec = rec?;
+            let s = match &model {
+                Some(m) => orient::input::correct_checked(m, &rec, &path, &cal_path)?,
+                None => rec.sample,
+            };
+            r.t.push(s.t_s);
+            r.gyr.extend(s.gyr.iter());
+            r.acc.extend(s.acc.iter());
+            if let Some(v) = r.mag.as_mut() {
+                v.extend(s.mag.map_or([f64::NAN; 3], |m| [m.x, m.y, m.z]));
+            }
+            if let Some(v) = r.temp.as_mut() {
+                v.push(s.temp_c.unwrap_or(f64::NAN));
+            }
+            if let Some(v) = r.ref_q.as_mut() {
+                v.extend(rec.ref_q.map_or([f64::NAN; 4], |q| {
+                    let q = q.quaternion();
+                    [q.w, q.i, q.j, q.k]
+                }));
+            }
+            if let Some(v) = r.movement.as_mut() {
+                v.push(rec.movement.map_or(f64::NAN, |b| b as u8 as f64));
+            }
+        }
+        r.rate_hz = reader.rate_hz();
+        r.warnings = orient::input::gap_warnings(&reader);
+        Ok(r)
+    })?;
+    let n = r.t.len();
+    let d = PyDict::new(py);
+    let arr = |v: Vec<f64>, w: usize| PyArray1::from_vec(py, v).reshape([n, w]);
+    d.set_item("t_s", PyArray1::from_vec(py, r.t))?;
+    d.set_item("gyr", arr(r.gyr, 3)?)?;
+    d.set_item("acc", arr(r.acc, 3)?)?;
+    d.set_item("mag", r.mag.map(|v| arr(v, 3)).transpose()?)?;
+    d.set_item("temp_c", r.temp.map(|v| PyArray1::from_vec(py, v)))?;
+    d.set_item("ref_quat", r.ref_q.map(|v| arr(v, 4)).transpose()?)?;
+    d.set_item("movement", r.movement.map(|v| PyArray1::from_vec(py, v)))?;
+    d.set_item("header", r.header)?;
+    let units = PyDict::new(py);
+    for (k, v) in ["t", "gyr", "acc", "mag"].iter().zip(r.units) {
+        units.set_item(k, v)?;
+    }
+    d.set_item("units", units)?;
+    d.set_item("rate_hz", r.rate_hz)?;
+    d.set_item("warnings", r.warnings)?;
+    Ok(d)
+}
+
+/// A calibration file (see `orient.Calibration`).
+#[pyclass(module = "orient._orient", frozen)]
+struct Calibration {
+    file: CalFile,
+    model: ImuModel<f64>,
+}
+
+impl Calibration {
+    fn from_file(file: CalFile) -> anyhow::Result<Self> {
+        let model = file.to_model()?;
+        Ok(Self { file, model })
+    }
+}
+
+#[pymethods]
+impl Calibration {
+    /// Reads a calibration file (TOML).
+    #[staticmethod]
+    fn load(py: Python<'_>, path: PathBuf) -> PyResult<Self> {
+        work(py, || Self::from_file(CalFile::load(&path)?))
+    }
+
+    /// Parses the text of a calibration file.
+    #[staticmethod]
+    #[pyo3(signature = (text, name = "<string>"))]
+    fn from_toml(py: Python<'_>, text: String, name: &str) -> PyResult<Self> {
+        work(py, || Self::from_file(CalFile::from_toml_str(&text, name)?))
+    }
+
+    /// The text of the calibration file.
+    fn to_toml(&self, py: Python<'_>) -> PyResult<String> {
+        work(py, || Ok(self.file.to_toml_string()?))
+    }
+
+    /// Writes the calibration file (atomically).
+    fn save(&self, py: Python<'_>, path: PathBuf) -> PyResult<()> {
+        work(py, || Ok(self.file.save(&path)?))
+    }
+
+    /// The file it was read from ('' for one parsed from text).
+    #[getter]
+    fn path(&self) -> String {
+        self.file.path().display().to_string()
+    }
+
+    /// The raw units the calibration expects of each sensor (None where it does not say).
+    #[getter]
+    fn raw_units<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyDict>> {
+        let u = self.file.raw_units();
+        let d = PyDict::new(py);
+        d.set_item("gyr", u.gyr.map(|x| x.to_string()))?;
+        d.set_item("acc", u.acc.map(|x| x.to_string()))?;
+        d.set_item("mag", u.mag.map(|x| x.to_string()))?;
+        Ok(d)
+    }
+
+    /// Corrects raw rows (see `orient.Calibration.apply`).
+    #[pyo3(signature = (gyr, acc, mag = None, temp_c = None))]
+    #[allow(clippy::type_complexity)]
+    fn apply<'py>(
+        &self,
+        py: Python<'py>,
+        gyr: PyReadonlyArray2<'py, f64>,
+        acc: PyReadonlyArray2<'py, f64>,
+        mag: Option<PyReadonlyArray2<'py, f64>>,
+        temp_c: Option<PyReadonlyArray1<'py, f64>>,
+    ) -> PyResult<(
+        Bound<'py, PyArray2<f64>>,
+        Bound<'py, PyArray2<f64>>,
+        Option<Bound<'py, PyArray2<f64>>>,
+    )> {
+        let g = rows3("gyr", &gyr, None)?;
+        let n = g.len() / 3;
+        let a = rows3("acc", &acc, Some(n))?;
+        let m = mag.as_ref().map(|m| rows3("mag", m, Some(n))).transpose()?;
+        let tc = temp_c.as_ref().map(|t| vec1("temp_c", t, n)).transpose()?;
+        let path = self.file.path().to_path_buf();
+        let has_mag = m.is_some();
+        let (go, ao, mo) = work(py, || {
+            let t: Vec<f64> = (0..n).map(|i| i as f64).collect();
+            let raw =
+                samples(&t, &g, &a, m.as_deref(), tc.as_deref()).map_err(anyhow::Error::msg)?;
+            let (mut go, mut ao, mut mo) = (
+                Vec::with_capacity(3 * n),
+                Vec::with_capacity(3 * n),
+                Vec::with_capacity(3 * n),
+            );
+            for (i, s) in raw.iter().enumerate() {
+                let c = orient::input::correct_sample_checked(
+                    &self.model,
+                    s,
+                    &format!("row {i}"),
+                    &path,
+                )?;
+                go.extend(c.gyr.iter());
+                ao.extend(c.acc.iter());
+                mo.extend(c.mag.map_or([f64::NAN; 3], |v| [v.x, v.y, v.z]));
+            }
+            Ok((go, ao, mo))
+        })?;
+        let arr = |v: Vec<f64>| PyArray1::from_vec(py, v).reshape([n, 3]);
+        Ok((
+            arr(go)?,
+            arr(ao)?,
+            if has_mag { Some(arr(mo)?) } else { None },
+        ))
+    }
+
+    fn __repr__(&self) -> String {
+        format!("Calibration({:?})", self.file.path().display().to_string())
+    }
+}
+
+/// A streaming orientation filter (see `orient.Ekf` and the other filter classes).
+#[pyclass(module = "orient._orient", subclass)]
+struct Filter {
+    inner: Box<dyn OrientationFilter<f64> + Send + Sync>,
+    name: String,
+    frame: EarthFrame,
+    rate_hz: Option<f64>,
+    t_s: Option<f64>,
+    last: Option<Estimate<f64>>,
+}
+
+fn build_filter(
+    name: &str,
+    frame: EarthFrame,
+    use_mag: bool,
+    settings: Vec<String>,
+) -> anyhow::Result<Box<dyn OrientationFilter<f64> + Send + Sync>> {
+    let choice = orient::FilterChoice {
+        name: name.into(),
+        frame,
+        use_mag,
+        ekf_overrides: settings,
+    };
+    // The same checks and settings as `FilterChoice::build`, as a `Send` filter.
+    choice.build()?;
+    use orient::orient_filters as f;
+    Ok(match name {
+        "ekf" => Box::new(orient::Ekf::new(choice.ekf_settings()?)),
+        "madgwick" => Box::new(f::madgwick::Madgwick::new(f::madgwick::MadgwickSettings {
+            use_mag,
+            ..f::madgwick::MadgwickSettings::broad_tuned(frame)
+        })),
+        "mahony" => Box::new(f::mahony::Mahony::new(f::mahony::MahonySettings {
+            use_mag,
+            ..f::mahony::MahonySettings::broad_tuned(frame)
+        })),
+        "complementary" => Box::new(f::complementary::Complementary::new(
+            f::complementary::ComplementarySettings {
+                frame,
+                use_mag,
+                ..Default::default()
+            },
+        )),
+        "chr-euler" => Box::new(f::chr_euler::ChrEuler::new(f::chr_euler::ChrSettings {
+            frame,
+            mag_updates: use_mag,
+            ..Default::default()
+        })),
+        _ => Box::new(f::chr_quaternion::ChrQuaternion::new(
+            f::chr_euler::ChrSettings {
+                frame,
+                mag_updates: use_mag,
+                ..Default::default()
+            },
+        )),
+    })
+}
+
+impl Filter {
+    fn next_t(&self, dt: Option<f64>, t_s: Option<f64>) -> PyResult<f64> {
+        if let Some(t) = t_s {
+            return Ok(t);
+        }
+        let dt = match (dt, self.rate_hz) {
+            (Some(d), _) => d,
+            (None, Some(r)) => 1.0 / r,
+            (None, None) => {
+                return Err(bad("give dt (s) or t_s, or make the filter with rate_hz"));
+            }
+        };
+        if !(dt.is_finite() && dt > 0.0) {
+            return Err(bad(format!(
+                "dt must be a positive number of seconds, not {dt}"
+            )));
+        }
+        Ok(self.t_s.map_or(0.0, |t| t + dt))
+    }
+
+    fn last(&self) -> PyResult<&Estimate<f64>> {
+        self.last
+            .as_ref()
+            .ok_or_else(|| bad("no sample yet: call update() first"))
+    }
+}
+
+#[pymethods]
+impl Filter {
+    #[new]
+    #[pyo3(signature = (name, frame = "ned", use_mag = true, rate_hz = None, settings = None))]
+    fn new(
+        name: &str,
+        frame: &str,
+        use_mag: bool,
+        rate_hz: Option<f64>,
+        settings: Option<&Bound<'_, PyDict>>,
+    ) -> PyResult<Self> {
+        let frame = parse_frame(frame)?;
+        if let Some(r) = rate_hz
+            && !(r.is_finite() && r > 0.0)
+        {
+            return Err(bad(format!(
+                "rate_hz must be a positive number of Hz, not {r}"
+            )));
+        }
+        let inner = build_filter(name, frame, use_mag, settings_list(settings)?)
+            .map_err(|e| bad(error_text(&e)))?;
+        Ok(Self {
+            inner,
+            name: name.into(),
+            frame,
+            rate_hz,
+            t_s: None,
+            last: None,
+        })
+    }
+
+    /// One sample (see the class documentation).
+    #[pyo3(signature = (gyr, acc, mag = None, dt = None, t_s = None))]
+    fn update(
+        &mut self,
+        gyr: [f64; 3],
+        acc: [f64; 3],
+        mag: Option<[f64; 3]>,
+        dt: Option<f64>,
+        t_s: Option<f64>,
+    ) -> PyResult<()> {
+        let t = self.next_t(dt, t_s)?;
+        if let Some(prev) = self.t_s
+            && t <= prev
+        {
+            return Err(bad(format!(
+                "t_s = {t} does not increase (previous sample: {prev})"
+            )));
+        }
+        let row = samples(&[t], &gyr, &acc, mag.as_ref().map(|m| &m[..]), None).map_err(bad)?;
+        let f = &mut self.inner;
+        let e = catch_unwind(AssertUnwindSafe(|| f.update(&row[0])))
+            .map_err(|_| OrientError::new_err("internal error in the filter (please report it)"))?;
+        self.t_s = Some(t);
+        self.last = Some(e);
+        Ok(())
+    }
+
+    /// Many samples (see the class documentation).
+    #[pyo3(signature = (gyr, acc, mag = None, dt = None, t_s = None))]
+    fn update_batch<'py>(
+        &mut self,
+        py: Python<'py>,
+        gyr: PyReadonlyArray2<'py, f64>,
+        acc: PyReadonlyArray2<'py, f64>,
+        mag: Option<PyReadonlyArray2<'py, f64>>,
+        dt: Option<f64>,
+        t_s: Option<PyReadonlyArray1<'py, f64>>,
+    ) -> PyResult<Bound<'py, PyDict>> {
+        let g = rows3("gyr", &gyr, None)?;
+        let n = g.len() / 3;
+        let a = rows3("acc", &acc, Some(n))?;
+        let m = mag.as_ref().map(|m| rows3("mag", m, Some(n))).transpose()?;
+        let t = t_s.as_ref().map(|t| vec1("t_s", t, n)).transpose()?;
+        let (rate, t0) = if t.is_some() {
+            (None, 0.0)
+        } else {
+            let d = match (dt, self.rate_hz) {
+                (Some(d), _) => d,
+                (None, Some(r)) => 1.0 / r,
+                (None, None) => {
+                    return Err(bad("give dt (s) or t_s, or make the filter with rate_hz"));
+                }
+            };
+            if !(d.is_finite() && d > 0.0) {
+                return Err(bad(format!(
+                    "dt must be a positive number of seconds, not {d}"
+                )));
+            }
+            (Some(1.0 / d), self.t_s.map_or(0.0, |t| t + d))
+        };
+        let prev = self.t_s;
+        let f = &mut self.inner;
+        let cols = work(py, || {
+            let t = times(n, t.as_deref(), rate, t0).map_err(anyhow::Error::msg)?;
+            if let (Some(p), Some(t0)) = (prev, t.first())
+                && *t0 <= p
+            {
+                anyhow::bail!("t_s[0] = {t0} does not increase (previous sample: {p})");
+            }
+            let rows = samples(&t, &g, &a, m.as_deref(), None).map_err(anyhow::Error::msg)?;
+            let mut c = Columns::with_capacity(n);
+            let mut last = None;
+            for s in &rows {
+                let e = f.update(s);
+                c.push(s.t_s, &e);
+                last = Some(e);
+            }
+            Ok((c, last))
+        })?;
+        let (cols, last) = cols;
+        if let (Some(&t), Some(e)) = (cols.t_s.last(), last) {
+            self.t_s = Some(t);
+            self.last = Some(e);
+        }
+        cols.into_dict(py)
+    }
+
+    /// Forgets every sample: the next one initialises the filter again.
+    fn reset(&mut self) {
+        self.inner.reset();
+        self.t_s = None;
+        self.last = None;
+    }
+
+    /// The filter's name.
+    #[getter]
+    fn name(&self) -> &str {
+        &self.name
+    }
+
+    /// The earth frame of the attitude.
+    #[getter]
+    fn frame(&self) -> String {
+        self.frame.to_string()
+    }
+
+    /// Time of the last sample, s (None before the first).
+    #[getter]
+    fn t_s(&self) -> Option<f64> {
+        self.t_s
+    }
+
+    /// Attitude quaternion (w, x, y, z), sensor-to-earth, after the last sample.
+    #[getter]
+    fn quat<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyArray1<f64>>> {
+        Ok(PyArray1::from_slice(py, &quat_to_wxyz(&self.last()?.q)))
+    }
+
+    /// Euler angles (yaw, pitch, roll), degrees.
+    #[getter]
+    fn euler_deg<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyArray1<f64>>> {
+        Ok(PyArray1::from_slice(
+            py,
+            &Euler::from_quaternion(&self.last()?.q).to_degrees(),
+        ))
+    }
+
+    /// 1-sigma uncertainty (roll, pitch, yaw), degrees; None for filters without a covariance.
+    #[getter]
+    fn sigma_deg<'py>(&self, py: Python<'py>) -> PyResult<Option<Bound<'py, PyArray1<f64>>>> {
+        Ok(self.last()?.sigma_rpy.map(|s| {
+            PyArray1::from_slice(py, &[s.x.to_degrees(), s.y.to_degrees(), s.z.to_degrees()])
+        }))
+    }
+
+    /// Gyro-bias estimate (x, y, z), deg/s; None for filters that do not estimate one.
+    #[getter]
+    fn bias<'py>(&self, py: Python<'py>) -> PyResult<Option<Bound<'py, PyArray1<f64>>>> {
+        Ok(self.last()?.gyro_bias.map(|s| {
+            PyArray1::from_slice(py, &[s.x.to_degrees(), s.y.to_degrees(), s.z.to_degrees()])
+        }))
+    }
+
+    /// Gravity-free acceleration in the sensor frame, m/s².
+    #[getter]
+    fn lin_acc<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyArray1<f64>>> {
+        Ok(PyArray1::from_slice(
+            py,
+            self.last()?.lin_acc_body.as_slice(),
+        ))
+    }
+
+    /// The flags of the last sample.
+    #[getter]
+    fn flags<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyDict>> {
+        let e = self.last()?;
+        let d = PyDict::new(py);
+        d.set_item("initialised", e.flags.initialised)?;
+        for (n, b) in FLAG_NAMES.iter().zip(flag_values(e)) {
+            d.set_item(n, b)?;
+        }
+        Ok(d)
+    }
+}
+
+/// The packets in a capture of UM6/UM7/GP9 bytes (see `orient.protocol.decode`).
+#[pyfunction]
+fn decode_packets<'py>(
+    py: Python<'py>,
+    data: &[u8],
+) -> PyResult<(Bound<'py, PyList>, Bound<'py, PyDict>)> {
+    let (packets, stats) = {
+        let mut dec = orient::protocol::Decoder::new();
+        let packets: Vec<_> = dec.packets(data).collect();
+        (packets, dec.stats())
+    };
+    let list = PyList::empty(py);
+    for p in &packets {
+        let d = PyDict::new(py);
+        let pt = p.packet_type();
+        d.set_item("address", p.address())?;
+        d.set_item("packet_type", pt.0)?;
+        d.set_item("has_data", pt.has_data())?;
+        d.set_item("is_batch", pt.is_batch())?;
+        d.set_item("hidden", pt.is_hidden())?;
+        d.set_item("command_failed", pt.command_failed())?;
+        d.set_item("data", PyBytes::new(py, p.data()))?;
+        let regs: Vec<(u8, u32)> = p.registers().collect();
+        d.set_item("registers", regs)?;
+        list.append(d)?;
+    }
+    let s = PyDict::new(py);
+    s.set_item("bytes_in", stats.bytes_in)?;
+    s.set_item("packets", stats.packets)?;
+    s.set_item("bytes_skipped", stats.bytes_skipped)?;
+    s.set_item("checksum_failures", stats.checksum_failures)?;
+    s.set_item("malformed_headers", stats.malformed_headers)?;
+    Ok((list, s))
+}
+
+/// The magnetometer's delay behind the gyro (see `orient.mag_delay`).
+#[pyfunction]
+#[pyo3(signature = (t_s, gyr, mag, max_delay_ms, horizon_ms))]
+fn mag_delay<'py>(
+    py: Python<'py>,
+    t_s: PyReadonlyArray1<'py, f64>,
+    gyr: PyReadonlyArray2<'py, f64>,
+    mag: PyReadonlyArray2<'py, f64>,
+    max_delay_ms: f64,
+    horizon_ms: f64,
+) -> PyResult<Bound<'py, PyDict>> {
+    let g = rows3("gyr", &gyr, None)?;
+    let n = g.len() / 3;
+    let m = rows3("mag", &mag, Some(n))?;
+    let t = vec1("t_s", &t_s, n)?;
+    let (e, report) = work(py, || {
+        let gv: Vec<_> = (0..n).map(|i| v3(&g, i)).collect();
+        let mv: Vec<_> = (0..n)
+            .map(|i| Some(v3(&m, i)).filter(|v| v.iter().all(|x| x.is_finite())))
+            .collect();
+        let cfg = orient::calib::timing::DelayConfig {
+            max_delay_s: max_delay_ms * 1e-3,
+            horizon_s: horizon_ms * 1e-3,
+            ..Default::default()
+        };
+        Ok(orient::calibrate::mag_delay(&t, &gv, &mv, &cfg, "LOG.csv")?)
+    })?;
+    let d = PyDict::new(py);
+    d.set_item("delay_s", e.delay_s)?;
+    d.set_item("sigma_s", e.sigma_s)?;
+    d.set_item("residual_rel", e.residual_rel)?;
+    d.set_item("residual_rel_at_zero", e.residual_rel_at_zero)?;
+    d.set_item("pairs", e.pairs)?;
+    d.set_item("curve", e.curve)?;
+    d.set_item("report", report)?;
+    Ok(d)
+}
+
+/// The filter names, default first.
+#[pyfunction]
+fn filters() -> Vec<&'static str> {
+    orient::FILTERS.to_vec()
+}
+
+#[pymodule]
+fn _orient(m: &Bound<'_, PyModule>) -> PyResult<()> {
+    m.add("OrientError", m.py().get_type::<OrientError>())?;
+    m.add_class::<Calibration>()?;
+    m.add_class::<Filter>()?;
+    m.add_function(wrap_pyfunction!(fuse, m)?)?;
+    m.add_function(wrap_pyfunction!(fuse_log, m)?)?;
+    m.add_function(wrap_pyfunction!(read_log, m)?)?;
+    m.add_function(wrap_pyfunction!(decode_packets, m)?)?;
+    m.add_function(wrap_pyfunction!(mag_delay, m)?)?;
+    m.add_function(wrap_pyfunction!(filters, m)?)?;
+    m.add("__version__", env!("CARGO_PKG_VERSION"))?;
+    Ok(())
+}
