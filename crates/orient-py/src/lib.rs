@@ -83,25 +83,9 @@ fn log_place(e: &LogError) -> (Option<PathBuf>, Option<u64>, Option<String>) {
     (path, e.line(), col)
 }
 
-/// The message of an error with its causes, each once (as the command line prints it).
-fn error_text(e: &anyhow::Error) -> String {
-    let mut text = String::new();
-    for cause in e.chain() {
-        let c = cause.to_string();
-        if text.contains(&c) {
-            continue;
-        }
-        if !text.is_empty() {
-            text.push_str(": ");
-        }
-        text.push_str(&c);
-    }
-    text
-}
-
 /// An [`OrientError`] with `file`, `line`, `column` (None where unknown).
 fn to_py(py: Python<'_>, e: &anyhow::Error) -> PyErr {
-    let err = OrientError::new_err(error_text(e));
+    let err = OrientError::new_err(orient::error_text(e));
     let (file, line, column) = e
         .chain()
         .find_map(|c| c.downcast_ref::<LogError>())
@@ -722,10 +706,8 @@ fn build_filter(
 }
 
 impl Filter {
-    fn next_t(&self, dt: Option<f64>, t_s: Option<f64>) -> PyResult<f64> {
-        if let Some(t) = t_s {
-            return Ok(t);
-        }
+    /// The time step: `dt`, else 1 / the rate the filter was made with.
+    fn step(&self, dt: Option<f64>) -> PyResult<f64> {
         let dt = match (dt, self.rate_hz) {
             (Some(d), _) => d,
             (None, Some(r)) => 1.0 / r,
@@ -738,7 +720,16 @@ impl Filter {
                 "dt must be a positive number of seconds, not {dt}"
             )));
         }
-        Ok(self.t_s.map_or(0.0, |t| t + dt))
+        Ok(dt)
+    }
+
+    /// The time of the next sample: `t_s`, else the last time plus the step.
+    fn next_t(&self, dt: Option<f64>, t_s: Option<f64>) -> PyResult<f64> {
+        if let Some(t) = t_s {
+            return Ok(t);
+        }
+        let d = self.step(dt)?;
+        Ok(self.t_s.map_or(0.0, |t| t + d))
     }
 
     fn last(&self) -> PyResult<&Estimate<f64>> {
@@ -768,7 +759,7 @@ impl Filter {
             )));
         }
         let inner = build_filter(name, frame, use_mag, settings_list(settings)?)
-            .map_err(|e| bad(error_text(&e)))?;
+            .map_err(|e| bad(orient::error_text(&e)))?;
         Ok(Self {
             inner,
             name: name.into(),
@@ -825,18 +816,7 @@ impl Filter {
         let (rate, t0) = if t.is_some() {
             (None, 0.0)
         } else {
-            let d = match (dt, self.rate_hz) {
-                (Some(d), _) => d,
-                (None, Some(r)) => 1.0 / r,
-                (None, None) => {
-                    return Err(bad("give dt (s) or t_s, or make the filter with rate_hz"));
-                }
-            };
-            if !(d.is_finite() && d > 0.0) {
-                return Err(bad(format!(
-                    "dt must be a positive number of seconds, not {d}"
-                )));
-            }
+            let d = self.step(dt)?;
             (Some(1.0 / d), self.t_s.map_or(0.0, |t| t + d))
         };
         let prev = self.t_s;
