@@ -1,10 +1,9 @@
 //! `orient calibrate timing`: the magnetometer's delay behind the gyro, from motion data alone.
 
 use crate::cmd::common::InputOpts;
-use crate::cmd::fuse::open_input;
 use crate::progress;
 use anyhow::{Context, Result, bail};
-use orient_calib::timing::{DelayConfig, estimate_mag_delay};
+use orient_calib::timing::DelayConfig;
 use orient_core::Vector3;
 use orient_io::log::units::ColumnUnit;
 use std::path::PathBuf;
@@ -54,7 +53,7 @@ pub fn run(a: Args) -> Result<()> {
             bail!("{name} must be a positive number of milliseconds, not {v}");
         }
     }
-    let (mut reader, model) = open_input(&a.input, &a.input_opts, a.cal.as_deref())?;
+    let (mut reader, model) = a.input_opts.spec().open(&a.input, a.cal.as_deref())?;
     let name = a.input.display().to_string();
     if reader.columns().mag.is_none() {
         bail!(
@@ -88,47 +87,10 @@ pub fn run(a: Args) -> Result<()> {
         horizon_s: a.horizon_ms * 1e-3,
         ..DelayConfig::default()
     };
-    let e = estimate_mag_delay(&t_s, &gyr, &mag, &cfg)
+    let (_, report) = orient::calibrate::mag_delay(&t_s, &gyr, &mag, &cfg, &name)
         .with_context(|| format!("magnetometer delay from {name}"))?;
-    let rate = if t_s.len() >= 2 {
-        (t_s.len() - 1) as f64 / (t_s[t_s.len() - 1] - t_s[0])
-    } else {
-        f64::NAN
-    };
-    say!(
-        "magnetometer delay behind the gyro: {:.2} ± {:.2} ms (1σ; {:.2} samples at {:.1} Hz)",
-        e.delay_s * 1e3,
-        e.sigma_s * 1e3,
-        e.delay_s * rate,
-        rate
-    );
-    say!(
-        "  field-constancy residual {:.2} % of the field at that delay, {:.2} % without \
-         compensation ({} sample pairs {:.0} ms apart)",
-        e.residual_rel * 100.0,
-        e.residual_rel_at_zero * 100.0,
-        e.pairs,
-        a.horizon_ms
-    );
-    // Within 2σ of zero (no evidence of a delay), or under a tenth of a sample (nothing a
-    // filter would gain): no change to suggest.
-    let within = e.delay_s.abs() <= 2.0 * e.sigma_s;
-    if within || (e.delay_s * rate).abs() < 0.1 {
-        say!(
-            "the delay is consistent with zero ({:.2} ms is {}): no compensation needed, keep \
-             mag_delay_s at 0",
-            e.delay_s * 1e3,
-            if within {
-                format!("within 2σ = {:.2} ms of zero", 2.0 * e.sigma_s * 1e3)
-            } else {
-                format!("{:.2} of a sample", (e.delay_s * rate).abs())
-            }
-        );
-    } else {
-        say!(
-            "use it with: orient fuse {name} -o OUT.csv --set mag_delay_s={:.4}",
-            e.delay_s
-        );
+    for line in report {
+        say!("{line}");
     }
     Ok(())
 }
