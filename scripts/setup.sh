@@ -1,10 +1,11 @@
 #!/usr/bin/env bash
 # Installs the system packages orient needs on a fresh Debian machine (idempotent).
-# Today nothing is needed beyond the Rust toolchain (serialport is built without libudev, plots use
-# a bundled font); this script is where any future system dependency goes, so that CI and a new
-# user's machine get it from the project's own files.
+# Beyond the Rust toolchain (serialport is built without libudev, plots use a bundled font) only
+# libsqlite3-dev is needed: orient-io reads ROS 2 .db3 bags through the system's sqlite library
+# (linking it costs no C compile, unlike a bundled sqlite). Any future system dependency goes here,
+# so that CI and a new user's machine get it from the project's own files.
 set -euo pipefail
-need=()
+need=(libsqlite3-dev)
 missing=()
 for p in "${need[@]+"${need[@]}"}"; do
   dpkg -s "$p" >/dev/null 2>&1 || missing+=("$p")

@@ -18,6 +18,13 @@ pub struct InputOpts {
     /// Sampling rate, Hz, for files without a time column (time = row index / rate).
     #[arg(long, value_name = "HZ")]
     pub rate: Option<f64>,
+    /// Robot recordings (.mcap, .db3, .bag): the sensor_msgs/Imu topic to read (default: the
+    /// only one).
+    #[arg(long, value_name = "TOPIC")]
+    pub imu_topic: Option<String>,
+    /// Robot recordings: the sensor_msgs/MagneticField topic (default: the only one, if any).
+    #[arg(long, value_name = "TOPIC")]
+    pub mag_topic: Option<String>,
 }
 
 impl InputOpts {
@@ -58,6 +65,8 @@ impl InputOpts {
             );
             o = o.rate_hz(r);
         }
+        o.imu_topic = self.imu_topic.clone();
+        o.mag_topic = self.mag_topic.clone();
         Ok(o)
     }
 }

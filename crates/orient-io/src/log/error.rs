@@ -220,6 +220,16 @@ pub enum LogError {
         /// What is wrong.
         message: String,
     },
+    /// A robot recording (MCAP, ROS 2 `.db3`, ROS 1 `.bag`) is damaged, lacks the topic asked
+    /// for, or holds a message that does not decode or a stamp that does not increase; the
+    /// message names the topic, the message's number on it and its log time where there is one.
+    #[error("{path}: {message}")]
+    Bag {
+        /// The file.
+        path: PathBuf,
+        /// What is wrong, and where.
+        message: String,
+    },
     /// The writer was given a row with the wrong number of extra values, or a sample lacking
     /// a value its header promises.
     #[error("{path} line {line}: {message}")]
@@ -238,7 +248,7 @@ impl LogError {
     pub fn line(&self) -> Option<u64> {
         use LogError::*;
         match self {
-            Io { .. } | Empty { .. } | BadOption { .. } => None,
+            Io { .. } | Empty { .. } | BadOption { .. } | Bag { .. } => None,
             Csv { line, .. }
             | LineTooLong { line, .. }
             | NotUtf8 { line, .. }

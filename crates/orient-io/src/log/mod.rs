@@ -50,7 +50,7 @@ pub use columns::Columns;
 pub use error::LogError;
 pub use gaps::Gap;
 pub use options::{CANONICAL_COLUMNS, ReadOptions};
-pub use reader::LogReader;
+pub use reader::{BagTopics, LogReader};
 pub use record::Record;
 pub use summary::LogSummary;
 pub use units::{AccUnit, GyrUnit, LogUnits, MagUnit, TimeUnit, UnitOverrides};

@@ -49,6 +49,12 @@ pub struct ReadOptions {
     /// the first of the first 64 lines that names a time, gyro, accelerometer or magnetometer
     /// column, or line 1 if none does.
     pub skip_lines: Option<usize>,
+    /// Robot recordings ([`crate::bag`]): the `sensor_msgs/msg/Imu` topic to read (`None`:
+    /// the only one). Ignored for CSV.
+    pub imu_topic: Option<String>,
+    /// Robot recordings: the `sensor_msgs/msg/MagneticField` topic (`None`: the only one, or
+    /// no magnetometer when there is none). Ignored for CSV.
+    pub mag_topic: Option<String>,
 }
 
 impl Default for ReadOptions {
@@ -61,6 +67,8 @@ impl Default for ReadOptions {
             require_gyr: true,
             require_acc: true,
             skip_lines: None,
+            imu_topic: None,
+            mag_topic: None,
         }
     }
 }

@@ -6,6 +6,7 @@ use super::gaps::{Gap, GapDetector};
 use super::options::ReadOptions;
 use super::record::Record;
 use super::units::{ColumnUnit, LogUnits};
+use crate::bag::{BagFormat, BagLog, BagRow};
 use csv::StringRecord;
 use orient_core::nalgebra::Quaternion;
 use orient_core::{ImuSample, UnitQuaternion, Vector3};
@@ -38,7 +39,9 @@ pub const HEADER_SEARCH_LINES: usize = 64;
 /// ```
 pub struct LogReader {
     path: PathBuf,
-    csv: csv::Reader<Box<dyn Read + Send>>,
+    source: Source,
+    /// For a robot recording: its format and the topics read.
+    bag: Option<BagTopics>,
     columns: Arc<Columns>,
     preamble: Vec<String>,
     /// Lines before the header.
@@ -49,6 +52,61 @@ pub struct LogReader {
     prev_t: Option<f64>,
     gaps: GapDetector,
     done: bool,
+}
+
+/// Where the rows come from.
+enum Source {
+    /// A CSV stream.
+    Csv(csv::Reader<Box<dyn Read + Send>>),
+    /// The rows of a robot recording, decoded on open ([`crate::bag`]).
+    Bag(std::vec::IntoIter<BagRow>),
+}
+
+/// What [`LogReader::bag`] tells about a robot recording.
+#[derive(Clone, Debug, PartialEq, Eq)]
+pub struct BagTopics {
+    /// The container format.
+    pub format: BagFormat,
+    /// The `sensor_msgs/msg/Imu` topic read.
+    pub imu: String,
+    /// The `MagneticField` topic read, if any.
+    pub mag: Option<String>,
+    /// The `Temperature` topic read, if any.
+    pub temp: Option<String>,
+    /// Every topic of the file with its type.
+    pub all: Vec<crate::bag::Topic>,
+}
+
+/// The header a bag's rows are given: explicit SI units, as the ROS messages define them.
+fn bag_header(log: &BagLog) -> Vec<String> {
+    let mut h: Vec<String> = [
+        "t_s",
+        "gyr_x_rad_s",
+        "gyr_y_rad_s",
+        "gyr_z_rad_s",
+        "acc_x_m_s2",
+        "acc_y_m_s2",
+        "acc_z_m_s2",
+    ]
+    .map(String::from)
+    .to_vec();
+    if log.mag_topic.is_some() {
+        h.extend(["mag_x_ut", "mag_y_ut", "mag_z_ut"].map(String::from));
+    }
+    if log.temp_topic.is_some() {
+        h.push("temp_c".into());
+    }
+    h
+}
+
+/// The options that apply to a bag: units and column names are fixed by the message types.
+fn bag_options(opts: &ReadOptions) -> ReadOptions {
+    ReadOptions {
+        gap_factor: opts.gap_factor,
+        require_gyr: opts.require_gyr,
+        require_acc: opts.require_acc,
+        ..ReadOptions::default()
+    }
 }
 
 #[derive(Clone, Copy, Debug)]
@@ -81,15 +139,58 @@ impl std::fmt::Debug for LogReader {
 }
 
 impl LogReader {
-    /// Opens `path` and reads its header.
+    /// Opens `path` and reads its header. A robot recording (MCAP, ROS 2 `.db3`, ROS 1
+    /// `.bag`, by content or extension: [`crate::bag::detect`]) is read through
+    /// [`crate::bag`], with the columns `t_s`, `gyr_*_rad_s`, `acc_*_m_s2`, and `mag_*_ut` /
+    /// `temp_c` where it has those topics.
     pub fn open(path: impl AsRef<Path>, opts: &ReadOptions) -> Result<Self, LogError> {
         let path = path.as_ref();
+        // Hook: robot recordings (crate::bag).
+        if let Some(format) = crate::bag::detect(path) {
+            return Self::open_bag(path, format, opts);
+        }
         let file = File::open(path).map_err(|source| LogError::Io {
             path: path.to_path_buf(),
             action: "open".into(),
             source,
         })?;
         Self::from_reader(file, path, opts)
+    }
+
+    fn open_bag(path: &Path, format: BagFormat, opts: &ReadOptions) -> Result<Self, LogError> {
+        let choice = crate::bag::TopicChoice {
+            imu: opts.imu_topic.as_deref(),
+            mag: opts.mag_topic.as_deref(),
+        };
+        let log = crate::bag::read(path, format, &choice)?;
+        let bo = bag_options(opts);
+        let columns = resolve(path, 1, bag_header(&log), &bo, None)?;
+        let bag = BagTopics {
+            format,
+            imu: log.imu_topic,
+            mag: log.mag_topic,
+            temp: log.temp_topic,
+            all: log.topics,
+        };
+        Ok(Self {
+            scale: Scales::of(&columns.units),
+            columns: Arc::new(columns),
+            path: path.to_path_buf(),
+            source: Source::Bag(log.rows.into_iter()),
+            bag: Some(bag),
+            preamble: Vec::new(),
+            offset: 0,
+            rate_hz: None,
+            rows: 0,
+            prev_t: None,
+            gaps: GapDetector::new(bo.gap_factor, None),
+            done: false,
+        })
+    }
+
+    /// For a robot recording, its format and the topics read; `None` for CSV.
+    pub fn bag(&self) -> Option<&BagTopics> {
+        self.bag.as_ref()
     }
 
     /// Reads a log from any byte stream; `name` is used in error messages.
@@ -172,7 +273,8 @@ impl LogReader {
             scale: Scales::of(&columns.units),
             columns: Arc::new(columns),
             path,
-            csv,
+            source: Source::Csv(csv),
+            bag: None,
             preamble,
             offset,
             rate_hz: None,
@@ -210,6 +312,13 @@ impl LogReader {
                 message: "the options cannot change after rows were read".into(),
             });
         }
+        let bag_opts;
+        let opts = if self.bag.is_some() {
+            bag_opts = bag_options(opts);
+            &bag_opts
+        } else {
+            opts
+        };
         let columns = resolve(
             &self.path,
             self.offset + 1,
@@ -286,9 +395,17 @@ impl LogReader {
     }
 
     fn next_record(&mut self) -> Result<Option<Record>, LogError> {
+        let csv = match &mut self.source {
+            Source::Csv(csv) => csv,
+            Source::Bag(rows) => {
+                let Some(r) = rows.next() else {
+                    return Ok(None);
+                };
+                return Ok(Some(self.bag_record(r)));
+            }
+        };
         let mut fields = StringRecord::with_capacity(160, self.columns.header.len());
-        let got = self
-            .csv
+        let got = csv
             .read_record(&mut fields)
             .map_err(|e| csv_error(&self.path, e, self.offset, &self.columns.header))?;
         if !got {
@@ -297,11 +414,32 @@ impl LogReader {
         // Every row ends with exactly one LF (see `LineEnds`), so the reader's
         // position after a row is the start of the next line. (The row's own start position
         // would count blank lines skipped before it.)
-        let line = self.csv.position().line().saturating_sub(1) + self.offset;
+        let line = csv.position().line().saturating_sub(1) + self.offset;
         let index = self.rows;
         self.rows += 1;
         let rec = self.parse(line, index, &fields)?;
         Ok(Some(rec.with_fields(self.columns.clone(), fields)))
+    }
+
+    /// A row of a bag (its stamps were checked to increase by [`crate::bag`]).
+    fn bag_record(&mut self, r: BagRow) -> Record {
+        self.rows += 1;
+        let t_s = r.stamp_ns as f64 * 1e-9;
+        if let Some(prev) = self.prev_t {
+            self.gaps.push(r.index, prev, t_s);
+        }
+        self.prev_t = Some(t_s);
+        let v = |a: [f64; 3]| Vector3::new(a[0], a[1], a[2]);
+        Record::new(
+            r.index,
+            ImuSample {
+                t_s,
+                gyr: v(r.gyr),
+                acc: v(r.acc),
+                mag: r.mag.map(v),
+                temp_c: r.temp_c,
+            },
+        )
     }
 
     fn parse(&mut self, line: u64, index: u64, f: &StringRecord) -> Result<Record, LogError> {
