@@ -50,9 +50,10 @@ changed with --set FIELD=VALUE, e.g. --set gyro_noise_dps_rt_hz=0.007 (the white
 /// Arguments of `orient fuse`.
 #[derive(clap::Args)]
 pub struct Args {
-    /// The input log (CSV).
+    /// The input log (CSV, or a ROS 2 .mcap/.db3 or ROS 1 .bag recording).
     pub input: PathBuf,
-    /// The output (CSV), written atomically.
+    /// The output (CSV; .mcap: ROS 2 sensor_msgs/Imu with the orientation and its
+    /// covariance, the flags as diagnostics, a foxglove.FrameTransform), written atomically.
     #[arg(short, long, value_name = "FILE")]
     pub output: PathBuf,
     /// The filter.
@@ -505,7 +506,8 @@ pub fn run(a: Args) -> Result<()> {
     let mut delay_s: Option<f64> = None;
     let mut fixes = 0usize;
     let mut units = UnitCheck::default();
-    let mut out = EstimateWriter::create(&a.output, frame)?;
+    // Hook (ros): CSV, or ROS 2 MCAP for an output ending in .mcap.
+    let mut out = super::fuse_output::FuseOutput::create(&a.output, frame)?;
     let mut prog = progress::RowProgress::for_input(&a.input, "fuse");
     let mut score = Score::default();
     let start = Instant::now();
@@ -532,12 +534,12 @@ pub fn run(a: Args) -> Result<()> {
             let sample = correct(&rec)?;
             units.add(&sample);
             smoother.push(&sample);
-            meta.push((rec.sample.t_s, rec.ref_q, rec.movement));
+            meta.push((rec.sample.t_s, rec.ref_q, rec.movement, sample));
             prog.tick();
         }
         delay_s = Some(smoother.mag_delay_s());
-        for (e, (t, r, m)) in smoother.finish().iter().zip(&meta) {
-            out.write(*t, e)?;
+        for (e, (t, r, m, s)) in smoother.finish().iter().zip(&meta) {
+            out.write(*t, e, s)?;
             score.add(e, r.as_ref(), *m, ref_frame);
             last = Some(*e);
         }
@@ -558,7 +560,7 @@ pub fn run(a: Args) -> Result<()> {
                 }
                 None => filter.update(&sample),
             };
-            out.write(rec.sample.t_s, &e)?;
+            out.write(rec.sample.t_s, &e, &sample)?;
             score.add(&e, rec.ref_q.as_ref(), rec.movement, ref_frame);
             last = Some(e);
             prog.tick();

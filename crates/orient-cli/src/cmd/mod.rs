@@ -7,5 +7,6 @@ pub mod common;
 pub mod demo;
 pub mod device;
 pub mod fuse;
+pub mod fuse_output;
 pub mod paths;
 pub mod simulate;
