@@ -20,6 +20,8 @@
 //! * [`thermal`] — bias(T) and scale(T) polynomials with the order chosen by the data.
 //! * [`timing`] — the magnetometer's delay behind the gyro, from motion data alone.
 //! * [`mag`] — magnetometer calibration (ellipsoid fit, magnetometer-accelerometer alignment).
+//! * [`noise_export`] — Allan noise terms as Kalibr, OpenVINS, VINS-Fusion and
+//!   robot_localization parameters.
 #![deny(missing_docs)]
 
 pub mod accel_multipos;
@@ -30,6 +32,7 @@ pub mod gyro;
 pub mod joint;
 mod lm;
 pub mod mag;
+pub mod noise_export;
 pub mod report;
 pub mod session;
 pub mod static_detect;

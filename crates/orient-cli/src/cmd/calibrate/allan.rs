@@ -56,6 +56,19 @@ pub struct Args {
     /// includes the motion).
     #[arg(long)]
     pub allow_motion: bool,
+    /// Write the noise densities and random walks in the format an estimator reads
+    /// (kalibr: imu.yaml; openvins: kalibr_imu_chain.yaml; vins: VINS-Fusion's acc_n, gyr_n,
+    /// acc_w, gyr_w; robot-localization: the Imu message covariances); analyses gyro and
+    /// accelerometer. Needs -o.
+    #[arg(long, value_name = "FORMAT", value_parser = orient_calib::noise_export::ExportFormat::NAMES, requires = "output")]
+    pub export: Option<String>,
+    /// The file --export writes.
+    #[arg(short, long, value_name = "FILE", requires = "export")]
+    pub output: Option<PathBuf>,
+    /// The IMU topic named in the exported file (Kalibr's rostopic); default: the topic read
+    /// from a bag, else /imu0.
+    #[arg(long, value_name = "TOPIC")]
+    pub export_topic: Option<String>,
 }
 
 /// One axis' curve and noise terms.
@@ -283,6 +296,7 @@ pub fn run(a: Args) -> Result<()> {
         &[
             a.plot.as_deref().map(|p| ("--plot", p)),
             a.json.as_deref().map(|p| ("--json", p)),
+            a.output.as_deref().map(|p| ("-o", p)),
         ],
     )?;
     let (gyro, accel) = match a.sensor.as_str() {
@@ -291,6 +305,13 @@ pub fn run(a: Args) -> Result<()> {
         "both" => (true, true),
         s => bail!("--sensor must be gyro, accel or both, not `{s}`"),
     };
+    // An export needs both sensors' terms.
+    let (gyro, accel) = if a.export.is_some() {
+        (true, true)
+    } else {
+        (gyro, accel)
+    };
+    let mut export_terms: [Option<orient_calib::noise_export::SensorNoise>; 2] = [None, None];
     anyhow::ensure!(
         a.points_per_decade > 0,
         "--points-per-decade must be at least 1"
@@ -366,6 +387,7 @@ pub fn run(a: Args) -> Result<()> {
             u.to_string()
         };
         print_noise(&GYRO, &res, physical, &unit, rec.rate_hz);
+        export_terms[0] = physical.then(|| sensor_noise(&res)).flatten();
         if let Some(p) = &a.plot {
             let (unit, k) = if physical {
                 ("°/s".to_string(), 1f64.to_degrees())
@@ -399,6 +421,7 @@ pub fn run(a: Args) -> Result<()> {
             u.to_string()
         };
         print_noise(&ACCEL, &res, physical, &unit, rec.rate_hz);
+        export_terms[1] = physical.then(|| sensor_noise(&res)).flatten();
         if let Some(p) = &a.plot {
             let path = if gyro { sibling(p, "accel") } else { p.clone() };
             plot(
@@ -419,11 +442,72 @@ pub fn run(a: Args) -> Result<()> {
              of rest to show; treat it as an upper bound"
         );
     }
+    if let (Some(f), Some(out)) = (&a.export, &a.output) {
+        export(&a, f, out, export_terms, rec.rate_hz)?;
+    }
     if let Some(p) = &a.json {
         let mut text = serde_json::to_string_pretty(&serde_json::Value::Object(json))?;
         text.push('\n');
         std::fs::write(p, text).with_context(|| format!("cannot write {}", p.display()))?;
         eprintln!("JSON written to {}", p.display());
     }
+    Ok(())
+}
+
+/// The mean terms of the three axes, for an export.
+fn sensor_noise(res: &[AxisResult]) -> Option<orient_calib::noise_export::SensorNoise> {
+    let axes: Vec<_> = res
+        .iter()
+        .map(|r| (&r.noise, r.points.as_slice()))
+        .collect();
+    orient_calib::noise_export::SensorNoise::from_axes(&axes)
+}
+
+/// Writes `--export FORMAT -o FILE`.
+fn export(
+    a: &Args,
+    format: &str,
+    out: &Path,
+    terms: [Option<orient_calib::noise_export::SensorNoise>; 2],
+    rate_hz: f64,
+) -> Result<()> {
+    use orient_calib::noise_export::{ExportFormat, ImuNoiseParams, render};
+    let fmt = ExportFormat::parse(format)
+        .ok_or_else(|| anyhow::anyhow!("--export: unknown format `{format}`"))?;
+    let [Some(gyro), Some(accel)] = terms else {
+        bail!(
+            "--export {format}: the log gives no white-noise term for the {} in physical units \
+             (raw counts need --cal; a white noise needs the -1/2 slope at short τ)",
+            if terms[0].is_none() {
+                "gyro"
+            } else {
+                "accelerometer"
+            }
+        );
+    };
+    let topic = match &a.export_topic {
+        Some(t) => t.clone(),
+        // (A bag is opened again for its topic name: only the reader knows which it chose.)
+        None => orient_io::bag::detect(&a.input)
+            .and_then(|_| {
+                orient_io::log::LogReader::open(&a.input, &a.input_opts.read_options().ok()?).ok()
+            })
+            .and_then(|r| r.bag().map(|b| b.imu.clone()))
+            .unwrap_or_else(|| "/imu0".into()),
+    };
+    let p = ImuNoiseParams {
+        gyro,
+        accel,
+        rate_hz,
+        topic,
+        source: format!("{}", a.input.display()),
+    };
+    let text = render(fmt, &p);
+    let mut file = orient_io::atomic::AtomicFile::create(out)
+        .with_context(|| format!("cannot create {}", out.display()))?;
+    std::io::Write::write_all(&mut file, text.as_bytes())
+        .and_then(|_| file.commit())
+        .with_context(|| format!("cannot write {}", out.display()))?;
+    say!("{format} noise parameters written to {}", out.display());
     Ok(())
 }
