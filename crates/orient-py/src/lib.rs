@@ -285,7 +285,12 @@ impl Columns {
 }
 
 impl orient::EstimateSink for Columns {
-    fn write(&mut self, t_s: f64, e: &Estimate<f64>) -> anyhow::Result<()> {
+    fn write(
+        &mut self,
+        t_s: f64,
+        e: &Estimate<f64>,
+        _sample: &orient::orient_core::ImuSample<f64>,
+    ) -> anyhow::Result<()> {
         self.push(t_s, e);
         Ok(())
     }
@@ -417,6 +422,7 @@ fn fuse_log<'py>(
         units,
         columns,
         rate: rate_hz,
+        ..Default::default()
     };
     let (cols, report, notes) = work(py, || {
         let job = LogFuse::open(&path, &spec, cal.as_deref(), Fuser::new(&opts)?)?;
@@ -447,6 +453,7 @@ fn read_log<'py>(
         units,
         columns,
         rate: rate_hz,
+        ..Default::default()
     };
     struct Read {
         header: Vec<String>,

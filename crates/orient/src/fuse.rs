@@ -81,8 +81,14 @@ enum Engine {
     Smoother(Box<RtsSmoother<f64>>, Vec<Meta>),
 }
 
-/// Time, reference and movement flag of a sample the smoother holds.
-type Meta = (f64, Option<UnitQuaternion<f64>>, Option<bool>);
+/// Time, reference, movement flag and calibrated sample of a sample the smoother holds (the
+/// sample for sinks that write corrected rates and accelerations).
+type Meta = (
+    f64,
+    Option<UnitQuaternion<f64>>,
+    Option<bool>,
+    ImuSample<f64>,
+);
 
 /// The pipeline on a stream of samples (calibrated, in SI units): one [`Fuser::push`] per
 /// sample, [`Fuser::finish`] at the end.
@@ -192,7 +198,7 @@ impl Fuser {
                     self.fixes += 1;
                 }
                 s.push(sample);
-                meta.push((sample.t_s, ref_q, movement));
+                meta.push((sample.t_s, ref_q, movement, *sample));
                 return Ok(());
             }
             Engine::Ekf(ekf) => {
@@ -204,7 +210,7 @@ impl Fuser {
             }
             Engine::Any(f) => f.update(sample),
         };
-        sink.write(sample.t_s, &e)?;
+        sink.write(sample.t_s, &e, sample)?;
         self.score.add(&e, ref_q.as_ref(), movement, self.ref_frame);
         self.last = Some(e);
         Ok(())
@@ -227,8 +233,8 @@ impl Fuser {
         let delay_s = match engine {
             Engine::Smoother(s, meta) => {
                 let d = s.mag_delay_s();
-                for (e, (t, r, m)) in s.finish().iter().zip(&meta) {
-                    sink.write(*t, e)?;
+                for (e, (t, r, m, x)) in s.finish().iter().zip(&meta) {
+                    sink.write(*t, e, x)?;
                     score.add(e, r.as_ref(), *m, ref_frame);
                     last = Some(*e);
                 }

@@ -26,6 +26,10 @@ pub struct InputSpec {
     pub columns: Option<String>,
     /// Sampling rate, Hz, for files without a time column.
     pub rate: Option<f64>,
+    /// Robot recordings (.mcap, .db3, .bag): the `sensor_msgs/Imu` topic (default: the only one).
+    pub imu_topic: Option<String>,
+    /// Robot recordings: the `sensor_msgs/MagneticField` topic (default: the only one, if any).
+    pub mag_topic: Option<String>,
 }
 
 impl InputSpec {
@@ -62,6 +66,8 @@ impl InputSpec {
             );
             o = o.rate_hz(r);
         }
+        o.imu_topic = self.imu_topic.clone();
+        o.mag_topic = self.mag_topic.clone();
         Ok(o)
     }
 

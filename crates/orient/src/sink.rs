@@ -1,17 +1,21 @@
-//! Where estimates go: the [`EstimateSink`] trait, the CSV writer of `orient fuse` and an
-//! in-memory collector. Another output format is one more implementation beside these.
+//! Where estimates go: the [`EstimateSink`] trait, the CSV writer of `orient fuse`, the ROS 2
+//! MCAP writer and an in-memory collector. Another output format is one more implementation
+//! beside these (and one more arm in [`create_sink`]).
 
 use anyhow::{Context, Result};
+use orient_core::ImuSample;
 use orient_core::attitude::{Euler, quat_to_wxyz};
 use orient_core::filter::Estimate;
 use orient_core::frame::EarthFrame;
 use orient_io::atomic::AtomicFile;
+use orient_io::bag::mcap_out::McapEstimateWriter;
 use std::path::{Path, PathBuf};
 
 /// Receives one estimate per fused sample, in order.
 pub trait EstimateSink {
-    /// One estimate at time `t_s`.
-    fn write(&mut self, t_s: f64, e: &Estimate<f64>) -> Result<()>;
+    /// One estimate at time `t_s`, made from the calibrated `sample` (sinks that write the
+    /// corrected rates and accelerations, such as the ROS 2 MCAP one, need it).
+    fn write(&mut self, t_s: f64, e: &Estimate<f64>, sample: &ImuSample<f64>) -> Result<()>;
     /// Completes the output (a file appears only now); dropping a sink without it discards
     /// what a file sink wrote.
     fn finish(self: Box<Self>) -> Result<()>;
@@ -111,7 +115,7 @@ impl CsvEstimateWriter {
 }
 
 impl EstimateSink for CsvEstimateWriter {
-    fn write(&mut self, t_s: f64, e: &Estimate<f64>) -> Result<()> {
+    fn write(&mut self, t_s: f64, e: &Estimate<f64>, _sample: &ImuSample<f64>) -> Result<()> {
         let r = &mut self.row;
         r.clear();
         let num = |v: f64| format!("{v:?}");
@@ -162,7 +166,7 @@ impl EstimateVec {
 }
 
 impl EstimateSink for EstimateVec {
-    fn write(&mut self, t_s: f64, e: &Estimate<f64>) -> Result<()> {
+    fn write(&mut self, t_s: f64, e: &Estimate<f64>, _sample: &ImuSample<f64>) -> Result<()> {
         self.t_s.push(t_s);
         self.estimates.push(*e);
         Ok(())
@@ -170,5 +174,35 @@ impl EstimateSink for EstimateVec {
 
     fn finish(self: Box<Self>) -> Result<()> {
         Ok(())
+    }
+}
+
+/// ROS 2 MCAP output ([`orient_io::bag::mcap_out`]): `sensor_msgs/msg/Imu` with the fused
+/// orientation and its covariance, the flags as `diagnostic_msgs/msg/DiagnosticArray`, and a
+/// `foxglove.FrameTransform`.
+impl EstimateSink for McapEstimateWriter {
+    fn write(&mut self, t_s: f64, e: &Estimate<f64>, sample: &ImuSample<f64>) -> Result<()> {
+        Ok(McapEstimateWriter::write(self, t_s, e, sample)?)
+    }
+
+    fn finish(self: Box<Self>) -> Result<()> {
+        Ok(McapEstimateWriter::finish(*self)?)
+    }
+}
+
+/// True when `path` names an MCAP output (extension `.mcap`, any case).
+pub fn is_mcap(path: &Path) -> bool {
+    path.extension()
+        .and_then(|e| e.to_str())
+        .is_some_and(|e| e.eq_ignore_ascii_case("mcap"))
+}
+
+/// The output for estimates in `frame`, chosen by the name: ROS 2 MCAP for `.mcap`, the CSV
+/// of [`header`] otherwise.
+pub fn create_sink(path: &Path, frame: EarthFrame) -> Result<Box<dyn EstimateSink>> {
+    if is_mcap(path) {
+        Ok(Box::new(McapEstimateWriter::create(path, frame)?))
+    } else {
+        Ok(Box::new(CsvEstimateWriter::create(path, frame)?))
     }
 }

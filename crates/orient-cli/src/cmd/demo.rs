@@ -97,7 +97,7 @@ pub fn run(a: Args) -> Result<()> {
         for (e, r) in ests.iter().zip(&records) {
             score.add(e, r.ref_q.as_ref(), r.movement, EarthFrame::Enu);
             if let Some(w) = writer.as_mut() {
-                w.write(r.sample.t_s, e)?;
+                w.write(r.sample.t_s, e, &r.sample)?;
             }
         }
         if let Some(w) = writer {

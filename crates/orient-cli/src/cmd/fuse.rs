@@ -3,7 +3,7 @@
 use super::common::InputOpts;
 use crate::progress;
 use anyhow::{Context, Result};
-use orient::sink::{CsvEstimateWriter, EstimateSink};
+use orient::sink::EstimateSink;
 use orient::{EarthFrame, Estimate, Euler, FILTERS, FuseOptions, Fuser, LogFuse, Score};
 use std::path::{Path, PathBuf};
 use std::time::Instant;
@@ -43,9 +43,10 @@ changed with --set FIELD=VALUE, e.g. --set gyro_noise_dps_rt_hz=0.007 (the white
 /// Arguments of `orient fuse`.
 #[derive(clap::Args)]
 pub struct Args {
-    /// The input log (CSV).
+    /// The input log (CSV, or a ROS 2 .mcap/.db3 or ROS 1 .bag recording).
     pub input: PathBuf,
-    /// The output (CSV), written atomically.
+    /// The output (CSV; .mcap: ROS 2 sensor_msgs/Imu with the orientation and its
+    /// covariance, the flags as diagnostics, a foxglove.FrameTransform), written atomically.
     #[arg(short, long, value_name = "FILE")]
     pub output: PathBuf,
     /// The filter.
@@ -80,7 +81,7 @@ pub struct Args {
 /// The output of the estimates, chosen by the output's name (CSV today; another format is
 /// one more arm here and one more [`EstimateSink`]).
 pub fn create_sink(path: &Path, frame: EarthFrame) -> Result<Box<dyn EstimateSink>> {
-    Ok(Box::new(CsvEstimateWriter::create(path, frame)?))
+    orient::sink::create_sink(path, frame)
 }
 
 /// Prints the summary of a run's score.
