@@ -242,7 +242,13 @@ fn broad_trial_mcap_matches_csv() {
     .iter()
     .map(|p| root.join(p).join("06_undisturbed_fast_rotation_A.csv"))
     .find(|p| p.exists());
-    let (true, Some(trial)) = (py.exists(), trial) else {
+    // The venv must have the writer (a half-made venv skips too).
+    let has_mcap = py.exists()
+        && std::process::Command::new(&py)
+            .args(["-c", "import mcap, mcap_ros2"])
+            .status()
+            .is_ok_and(|s| s.success());
+    let (true, Some(trial)) = (has_mcap, trial) else {
         println!(
             "SKIPPED broad_trial_mcap_matches_csv: needs {} (python3 -m venv …; pip install -r \
              crates/orient-io/scripts/requirements-bags.txt) and shared/data/broad",

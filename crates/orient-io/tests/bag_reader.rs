@@ -223,3 +223,63 @@ fn sqlite3_and_ros1_bags_by_rosbags_read_as_the_csv() {
         .to_string();
     assert!(e.contains("cut.db3") && e.contains("sqlite3"), "{e}");
 }
+
+/// Reading speed, MCAP against CSV, on files named by `ORIENT_SPEED_CSV` and
+/// `ORIENT_SPEED_MCAP` (e.g. a BROAD trial and its MCAP from `make_fixtures.py --full`);
+/// without them it says so and passes. Run it optimized: `cargo test --workspace --test
+/// bag_reader read_speed -- --nocapture`.
+#[test]
+fn read_speed_mcap_against_csv() {
+    let (Ok(csv), Ok(bag)) = (
+        std::env::var("ORIENT_SPEED_CSV"),
+        std::env::var("ORIENT_SPEED_MCAP"),
+    ) else {
+        println!("read speed: set ORIENT_SPEED_CSV and ORIENT_SPEED_MCAP to measure");
+        return;
+    };
+    for path in [csv, bag] {
+        // The best of three runs.
+        let mut best = f64::INFINITY;
+        let mut rows = 0;
+        for _ in 0..3 {
+            let t = std::time::Instant::now();
+            rows = LogReader::open(&path, &ReadOptions::default())
+                .unwrap()
+                .map(Result::unwrap)
+                .count();
+            best = best.min(t.elapsed().as_secs_f64());
+        }
+        println!(
+            "read speed: {path}: {rows} rows in {best:.3} s = {:.0} rows/s",
+            rows as f64 / best
+        );
+    }
+}
+
+#[test]
+fn a_rosbag2_folder_reads_as_its_bag_file() {
+    let dir = tempfile::tempdir().unwrap();
+    let bag = dir.path().join("run_2026");
+    std::fs::create_dir(&bag).unwrap();
+    std::fs::write(
+        bag.join("metadata.yaml"),
+        "rosbag2_bagfile_information: {}\n",
+    )
+    .unwrap();
+    std::fs::copy(fixture("lowrate_mag.mcap"), bag.join("run_2026_0.mcap")).unwrap();
+    assert_eq!(detect(&bag), Some(BagFormat::Mcap));
+    assert_eq!(
+        LogReader::open(&bag, &ReadOptions::default())
+            .unwrap()
+            .count(),
+        300
+    );
+    std::fs::copy(fixture("lowrate_mag.mcap"), bag.join("run_2026_1.mcap")).unwrap();
+    let e = LogReader::open(&bag, &ReadOptions::default())
+        .unwrap_err()
+        .to_string();
+    assert!(
+        e.contains("split into 2 files") && e.contains("run_2026_1.mcap"),
+        "{e}"
+    );
+}

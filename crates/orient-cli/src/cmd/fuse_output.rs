@@ -14,7 +14,7 @@ use std::path::Path;
 /// The output of `orient fuse`, chosen by the output's extension.
 pub enum FuseOutput {
     /// CSV rows ([`super::fuse::header`]).
-    Csv(EstimateWriter),
+    Csv(Box<EstimateWriter>),
     /// ROS 2 messages in MCAP.
     Mcap(Box<McapEstimateWriter>),
 }
@@ -34,7 +34,7 @@ impl FuseOutput {
                 path, frame,
             )?)))
         } else {
-            Ok(Self::Csv(EstimateWriter::create(path, frame)?))
+            Ok(Self::Csv(Box::new(EstimateWriter::create(path, frame)?)))
         }
     }
 
@@ -49,7 +49,10 @@ impl FuseOutput {
     /// Completes the file.
     pub fn finish(self) -> Result<()> {
         match self {
-            Self::Csv(w) => w.finish(),
+            Self::Csv(w) => {
+                let w = *w;
+                w.finish()
+            }
             Self::Mcap(w) => {
                 let w = *w;
                 Ok(w.finish()?)

@@ -25,9 +25,9 @@ pub fn collect(path: &Path, bytes: &[u8]) -> Result<Collected, LogError> {
         )
     })?;
     let mut c = Collected::default();
-    let mut n = 0u64;
     let mut last_time = None;
-    for m in stream {
+    // `n`: the messages read before this one.
+    for (n, m) in stream.enumerate() {
         let m = m.map_err(|e| {
             let after = match last_time {
                 Some(t) => format!("after message {n} (log time {})", fmt_ns(t)),
@@ -38,7 +38,6 @@ pub fn collect(path: &Path, bytes: &[u8]) -> Result<Collected, LogError> {
                 format!("the MCAP container is damaged or truncated {after}: {e}"),
             )
         })?;
-        n += 1;
         last_time = Some(m.log_time);
         let ch = &m.channel;
         let type_name = ch

@@ -76,11 +76,45 @@ pub const SQLITE_MAGIC: &[u8] = b"SQLite format 3\0";
 /// The first line of a ROS 1 bag (ROS wiki, *Bags/Format/2.0*).
 pub const ROS1_MAGIC: &[u8] = b"#ROSBAG V2.0\n";
 
+/// The bag files (`*.mcap`, `*.db3`) of a rosbag2 directory (the folder `ros2 bag record`
+/// writes, with `metadata.yaml`), sorted.
+fn files_in_dir(dir: &Path) -> Vec<PathBuf> {
+    let mut v: Vec<PathBuf> = std::fs::read_dir(dir)
+        .into_iter()
+        .flatten()
+        .flatten()
+        .map(|e| e.path())
+        .filter(|p| {
+            p.is_file()
+                && p.extension().and_then(|e| e.to_str()).is_some_and(|e| {
+                    e.eq_ignore_ascii_case("mcap") || e.eq_ignore_ascii_case("db3")
+                })
+        })
+        .collect();
+    v.sort();
+    v
+}
+
 /// Which bag format `path` is: by its first bytes, or failing that (an empty or unreadable
-/// file) by its extension; `None` for anything else (a CSV log).
+/// file, or one that is not a regular file: a pipe is never read ahead) by its extension; for a
+/// directory, that of the bag files in it (a rosbag2 folder);
+/// `None` for anything else (a CSV log).
 pub fn detect(path: &Path) -> Option<BagFormat> {
+    if path.is_dir() {
+        return files_in_dir(path).first().and_then(|f| detect(f));
+    }
     let mut head = [0u8; 16];
+    // Only a regular file is peeked at: reading a FIFO or a terminal would take its bytes
+    // from the CSV reader (or block).
+    let regular = std::fs::metadata(path).is_ok_and(|m| m.is_file());
     let n = std::fs::File::open(path)
+        .and_then(|f| {
+            if regular {
+                Ok(f)
+            } else {
+                Err(std::io::Error::other("not a regular file"))
+            }
+        })
         .and_then(|mut f| {
             let mut n = 0;
             while n < head.len() {
@@ -353,6 +387,33 @@ pub struct TopicChoice<'a> {
 
 /// Reads the bag at `path` (of `format`) into rows.
 pub fn read(path: &Path, format: BagFormat, topics: &TopicChoice) -> Result<BagLog, LogError> {
+    let file;
+    let path = if path.is_dir() {
+        let files = files_in_dir(path);
+        match files.as_slice() {
+            [f] => {
+                file = f.clone();
+                file.as_path()
+            }
+            _ => {
+                return Err(bag_error(
+                    path,
+                    format!(
+                        "a rosbag2 folder split into {} files ({}): orient reads one file; \
+                         merge them (`ros2 bag convert`) or pass one of them",
+                        files.len(),
+                        files
+                            .iter()
+                            .filter_map(|f| f.file_name()?.to_str())
+                            .collect::<Vec<_>>()
+                            .join(", ")
+                    ),
+                ));
+            }
+        }
+    } else {
+        path
+    };
     let bytes = || {
         std::fs::read(path).map_err(|source| LogError::Io {
             path: path.to_path_buf(),
