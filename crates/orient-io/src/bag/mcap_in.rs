@@ -26,6 +26,7 @@ pub fn collect(path: &Path, bytes: &[u8]) -> Result<Collected, LogError> {
     })?;
     let mut c = Collected::default();
     let mut last_time = None;
+    let mut types: std::collections::BTreeMap<u16, String> = std::collections::BTreeMap::new();
     // `n`: the messages read before this one.
     for (n, m) in stream.enumerate() {
         let m = m.map_err(|e| {
@@ -40,16 +41,21 @@ pub fn collect(path: &Path, bytes: &[u8]) -> Result<Collected, LogError> {
         })?;
         last_time = Some(m.log_time);
         let ch = &m.channel;
-        let type_name = ch
-            .schema
-            .as_ref()
-            .map_or("(no schema)".to_string(), |s| s.name.clone());
-        c.topic(&ch.topic, &type_name);
+        // The type of each channel, registered once.
+        let type_name = types.entry(ch.id).or_insert_with(|| {
+            let t = ch
+                .schema
+                .as_ref()
+                .map_or("(no schema)".to_string(), |s| s.name.clone());
+            c.topic(&ch.topic, &t);
+            t
+        });
+        let type_name = type_name.as_str();
         let wire = match ch.message_encoding.as_str() {
             "cdr" => Wire::Cdr,
             "ros1" => Wire::Ros1,
             other => {
-                if Kind::of_type(&type_name).is_some() {
+                if Kind::of_type(type_name).is_some() {
                     c.fail(
                         &ch.topic,
                         format!(
@@ -62,7 +68,7 @@ pub fn collect(path: &Path, bytes: &[u8]) -> Result<Collected, LogError> {
                 continue;
             }
         };
-        c.message(&ch.topic, &type_name, wire, m.log_time, &m.data);
+        c.message(&ch.topic, type_name, wire, m.log_time, &m.data);
     }
     Ok(c)
 }

@@ -199,9 +199,17 @@ impl Collected {
         log_time_ns: u64,
         data: &[u8],
     ) {
-        let count = self.counts.entry(topic.to_string()).or_insert(0);
-        *count += 1;
-        let index = *count;
+        // (No allocation per message: the topic's key is made once.)
+        let index = match self.counts.get_mut(topic) {
+            Some(n) => {
+                *n += 1;
+                *n
+            }
+            None => {
+                self.counts.insert(topic.to_string(), 1);
+                1
+            }
+        };
         let Some(kind) = Kind::of_type(type_name) else {
             return;
         };
@@ -209,15 +217,19 @@ impl Collected {
             return;
         }
         match msgs::decode(kind, wire, data) {
-            Ok(d) => self
-                .by_topic
-                .entry(topic.to_string())
-                .or_default()
-                .push(Stamped {
+            Ok(d) => {
+                let s = Stamped {
                     index,
                     log_time_ns,
                     d,
-                }),
+                };
+                match self.by_topic.get_mut(topic) {
+                    Some(v) => v.push(s),
+                    None => {
+                        self.by_topic.insert(topic.to_string(), vec![s]);
+                    }
+                }
+            }
             Err(e) => {
                 self.errors.insert(
                     topic.to_string(),
