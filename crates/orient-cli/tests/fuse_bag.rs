@@ -270,4 +270,18 @@ fn broad_trial_mcap_matches_csv() {
     let (imu, _, _) = mcap_output(&d.join("bag.mcap"));
     assert_eq!(imu.len(), b.len(), "one Imu per input row");
     assert!(imu.iter().all(|m| m.cov[0] > 0.0));
+    // And read by the independent decoder (mcap-ros2-support parses orient's schemas).
+    let out = std::process::Command::new(&py)
+        .arg(root.join("crates/orient-io/tests/bags/make_fixtures.py"))
+        .args(["--check-output", d.join("bag.mcap").to_str().unwrap()])
+        .output()
+        .unwrap();
+    let text = String::from_utf8_lossy(&out.stdout);
+    let n = b.len();
+    assert_eq!(
+        text.trim(),
+        format!("imu {n} diag {n} transform {n} cov_filled {n}"),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
 }

@@ -7,8 +7,9 @@ bags, ROS 1 bags). The source is the bundled BROAD excerpt (data/broad_excerpt, 
     crates/orient-io/scripts/.venv/bin/pip install -r crates/orient-io/scripts/requirements-bags.txt
     crates/orient-io/scripts/.venv/bin/python crates/orient-io/tests/bags/make_fixtures.py [OUT_DIR]
 
-With `--full CSV OUT.mcap` it writes one whole BROAD trial instead (the opt-in test
-`broad_trial_mcap_matches_csv` of orient-cli does that into a temporary directory).
+With `--full CSV OUT.mcap` it writes one whole BROAD trial instead, and `--check-output OUT.mcap`
+decodes an `orient fuse` MCAP output independently (the opt-in test
+`broad_trial_mcap_matches_csv` of orient-cli does both, in a temporary directory).
 """
 
 import csv
@@ -186,7 +187,39 @@ def rosbags_bags(out, n):
             w.write(conns[k], t, ts1.serialize_ros1(m, names[k][1]))
 
 
+def check_output(path):
+    """Decodes an `orient fuse -o OUT.mcap` file with mcap-ros2-support (its own schema parser
+    and CDR decoder) and prints `imu N diag N transform N cov_filled N`."""
+    import json
+
+    from mcap.reader import make_reader
+    from mcap_ros2.reader import read_ros2_messages
+
+    n = {"/orient/imu": 0, "/orient/diagnostics": 0}
+    filled = 0
+    with open(path, "rb") as f:
+        for m in read_ros2_messages(f, topics=list(n)):
+            n[m.channel.topic] += 1
+            if m.channel.topic == "/orient/imu":
+                r = m.ros_msg
+                q = r.orientation
+                assert abs(q.x * q.x + q.y * q.y + q.z * q.z + q.w * q.w - 1) < 1e-9
+                c = r.orientation_covariance
+                filled += c[0] > 0 and c[4] > 0 and c[8] > 0
+    tf = 0
+    with open(path, "rb") as f:
+        for _, _, msg in make_reader(f).iter_messages(topics=["/orient/transform"]):
+            j = json.loads(msg.data)
+            assert j["child_frame_id"] == "imu_link"
+            tf += 1
+    print(f"imu {n['/orient/imu']} diag {n['/orient/diagnostics']} transform {tf} "
+          f"cov_filled {filled}")
+
+
 def main():
+    if len(sys.argv) == 3 and sys.argv[1] == "--check-output":
+        check_output(Path(sys.argv[2]))
+        return
     if len(sys.argv) == 4 and sys.argv[1] == "--full":
         mcap_ros2(Path(sys.argv[3]), Path(sys.argv[2]), compression="zstd")
         return
