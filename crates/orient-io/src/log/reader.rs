@@ -99,6 +99,17 @@ fn bag_header(log: &BagLog) -> Vec<String> {
     h
 }
 
+/// A stamp in ns as seconds: one correctly rounded division while the ns are exact in an
+/// `f64` (below 2⁵³ ns, 104 days: a CSV's `25.0005` and a stamp of 25 000 500 000 ns give the
+/// same number), else whole seconds plus the fraction (epoch stamps, to about 0.2 µs).
+fn ns_to_s(ns: i64) -> f64 {
+    if ns.unsigned_abs() < 1 << 53 {
+        ns as f64 / 1e9
+    } else {
+        ns.div_euclid(1_000_000_000) as f64 + ns.rem_euclid(1_000_000_000) as f64 / 1e9
+    }
+}
+
 /// The options that apply to a bag: units and column names are fixed by the message types.
 fn bag_options(opts: &ReadOptions) -> ReadOptions {
     ReadOptions {
@@ -424,7 +435,7 @@ impl LogReader {
     /// A row of a bag (its stamps were checked to increase by [`crate::bag`]).
     fn bag_record(&mut self, r: BagRow) -> Record {
         self.rows += 1;
-        let t_s = r.stamp_ns as f64 * 1e-9;
+        let t_s = ns_to_s(r.stamp_ns);
         if let Some(prev) = self.prev_t {
             self.gaps.push(r.index, prev, t_s);
         }
