@@ -114,6 +114,36 @@ fn rw_note(s: &SensorNoise) -> &'static str {
     }
 }
 
+/// Kalibr's six IMU keys (OpenVINS reads the same), each line indented by `indent`.
+fn kalibr_keys(p: &ImuNoiseParams, indent: &str) -> String {
+    let (g, a) = (&p.gyro, &p.accel);
+    [
+        format!(
+            "accelerometer_noise_density: {:.6e}  # m/s^2/sqrt(Hz)",
+            a.density
+        ),
+        format!(
+            "accelerometer_random_walk: {:.6e}  # m/s^3/sqrt(Hz){}",
+            a.random_walk,
+            rw_note(a)
+        ),
+        format!(
+            "gyroscope_noise_density: {:.6e}  # rad/s/sqrt(Hz)",
+            g.density
+        ),
+        format!(
+            "gyroscope_random_walk: {:.6e}  # rad/s^2/sqrt(Hz){}",
+            g.random_walk,
+            rw_note(g)
+        ),
+        format!("rostopic: {}", p.topic),
+        format!("update_rate: {:.6}  # Hz", p.rate_hz),
+    ]
+    .iter()
+    .map(|l| format!("{indent}{l}\n"))
+    .collect()
+}
+
 /// The file text of `format`.
 pub fn render(format: ExportFormat, p: &ImuNoiseParams) -> String {
     let (g, a, f) = (&p.gyro, &p.accel, p.rate_hz);
@@ -134,47 +164,22 @@ pub fn render(format: ExportFormat, p: &ImuNoiseParams) -> String {
         ExportFormat::Kalibr => {
             s.push_str("# Kalibr imu.yaml (kalibr_calibrate_imu_camera --imu FILE).\n");
             s.push_str(&common);
-            s.push_str(&format!(
-                "accelerometer_noise_density: {:.6e}  # m/s^2/sqrt(Hz)\n\
-                 accelerometer_random_walk: {:.6e}  # m/s^3/sqrt(Hz){}\n\
-                 gyroscope_noise_density: {:.6e}  # rad/s/sqrt(Hz)\n\
-                 gyroscope_random_walk: {:.6e}  # rad/s^2/sqrt(Hz){}\n\
-                 rostopic: {}\n\
-                 update_rate: {f:.6}  # Hz\n",
-                a.density,
-                a.random_walk,
-                rw_note(a),
-                g.density,
-                g.random_walk,
-                rw_note(g),
-                p.topic
-            ));
+            s.push_str(&kalibr_keys(p, ""));
         }
         ExportFormat::OpenVins => {
             s.push_str("%YAML:1.0\n");
             s.push_str(
                 "# OpenVINS kalibr_imu_chain.yaml (the file the estimator config's \
-                        relative_config_imu names).\n",
+                 relative_config_imu names).\n",
             );
             s.push_str(&common);
             s.push_str("# T_i_b: IMU to body, identity (orient does not know the body frame).\n");
-            s.push_str(&format!(
+            s.push_str(
                 "imu0:\n  T_i_b:\n    - [1.0, 0.0, 0.0, 0.0]\n    - [0.0, 1.0, 0.0, 0.0]\n    \
-                 - [0.0, 0.0, 1.0, 0.0]\n    - [0.0, 0.0, 0.0, 1.0]\n  \
-                 accelerometer_noise_density: {:.6e}  # m/s^2/sqrt(Hz)\n  \
-                 accelerometer_random_walk: {:.6e}  # m/s^3/sqrt(Hz){}\n  \
-                 gyroscope_noise_density: {:.6e}  # rad/s/sqrt(Hz)\n  \
-                 gyroscope_random_walk: {:.6e}  # rad/s^2/sqrt(Hz){}\n  \
-                 rostopic: {}\n  time_offset: 0.0\n  update_rate: {f:.6}\n  \
-                 model: \"kalibr\"\n",
-                a.density,
-                a.random_walk,
-                rw_note(a),
-                g.density,
-                g.random_walk,
-                rw_note(g),
-                p.topic
-            ));
+                 - [0.0, 0.0, 1.0, 0.0]\n    - [0.0, 0.0, 0.0, 1.0]\n",
+            );
+            s.push_str(&kalibr_keys(p, "  "));
+            s.push_str("  time_offset: 0.0\n  model: \"kalibr\"\n");
         }
         ExportFormat::Vins => {
             s.push_str("%YAML:1.0\n");

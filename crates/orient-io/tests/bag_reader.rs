@@ -48,7 +48,10 @@ fn mcap_rows_are_the_csv_rows() {
     assert_eq!(rows.len(), csv.len());
     for (i, (m, c)) in rows.iter().zip(&csv).enumerate() {
         assert_eq!(m.line, i as u64 + 1, "the line is the message number");
-        assert_eq!(m.sample.t_s, c.sample.t_s, "row {i}: the stamp's seconds as the CSV's");
+        assert_eq!(
+            m.sample.t_s, c.sample.t_s,
+            "row {i}: the stamp's seconds as the CSV's"
+        );
         assert_eq!(m.sample.gyr, c.sample.gyr, "row {i}");
         assert_eq!(m.sample.acc, c.sample.acc, "row {i}");
         let (mm, cm) = (m.sample.mag.unwrap(), c.sample.mag.unwrap());
