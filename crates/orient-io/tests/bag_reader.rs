@@ -286,3 +286,46 @@ fn a_rosbag2_folder_reads_as_its_bag_file() {
         "{e}"
     );
 }
+
+/// Damaged bags are errors, never panics: the fixtures cut at and flipped at 150 pseudo-random
+/// places each (a fixed linear congruential sequence).
+#[test]
+fn damaged_bags_never_panic() {
+    let dir = tempfile::tempdir().unwrap();
+    let mut x: u64 = 0x2545_f491_4f6c_dd1d;
+    let mut next = |n: usize| {
+        x = x.wrapping_mul(6_364_136_223_846_793_005).wrapping_add(1);
+        ((x >> 33) as usize) % n.max(1)
+    };
+    for name in [
+        "lowrate_mag.mcap",
+        "nonmonotonic.mcap",
+        "broad01_head.bag",
+        "broad01_head.db3",
+    ] {
+        let bytes = std::fs::read(fixture(name)).unwrap();
+        let ext = name.rsplit('.').next().unwrap();
+        let p = dir.path().join(format!("damaged.{ext}"));
+        let mut errors = 0;
+        for k in 0..300 {
+            let mut b = bytes.clone();
+            if k % 2 == 0 {
+                b.truncate(next(bytes.len()));
+            } else {
+                for _ in 0..4 {
+                    let i = next(b.len());
+                    b[i] ^= 1 << next(8);
+                }
+            }
+            std::fs::write(&p, &b).unwrap();
+            if LogReader::open(&p, &ReadOptions::default())
+                .and_then(|mut r| r.read_all())
+                .is_err()
+            {
+                errors += 1;
+            }
+        }
+        println!("{name}: {errors} of 300 damaged copies refused, none panicked");
+        assert!(errors > 100, "{name}: {errors}");
+    }
+}
