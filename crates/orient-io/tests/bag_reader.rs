@@ -48,7 +48,10 @@ fn mcap_rows_are_the_csv_rows() {
     assert_eq!(rows.len(), csv.len());
     for (i, (m, c)) in rows.iter().zip(&csv).enumerate() {
         assert_eq!(m.line, i as u64 + 1, "the line is the message number");
-        assert!((m.sample.t_s - c.sample.t_s).abs() < 1e-9, "row {i}");
+        assert_eq!(
+            m.sample.t_s, c.sample.t_s,
+            "row {i}: the stamp's seconds as the CSV's"
+        );
         assert_eq!(m.sample.gyr, c.sample.gyr, "row {i}");
         assert_eq!(m.sample.acc, c.sample.acc, "row {i}");
         let (mm, cm) = (m.sample.mag.unwrap(), c.sample.mag.unwrap());
@@ -222,4 +225,107 @@ fn sqlite3_and_ros1_bags_by_rosbags_read_as_the_csv() {
         .unwrap_err()
         .to_string();
     assert!(e.contains("cut.db3") && e.contains("sqlite3"), "{e}");
+}
+
+/// Reading speed, MCAP against CSV, on files named by `ORIENT_SPEED_CSV` and
+/// `ORIENT_SPEED_MCAP` (e.g. a BROAD trial and its MCAP from `make_fixtures.py --full`);
+/// without them it says so and passes. Run it optimized: `cargo test --workspace --test
+/// bag_reader read_speed -- --nocapture`.
+#[test]
+fn read_speed_mcap_against_csv() {
+    let (Ok(csv), Ok(bag)) = (
+        std::env::var("ORIENT_SPEED_CSV"),
+        std::env::var("ORIENT_SPEED_MCAP"),
+    ) else {
+        println!("read speed: set ORIENT_SPEED_CSV and ORIENT_SPEED_MCAP to measure");
+        return;
+    };
+    for path in [csv, bag] {
+        // The best of three runs.
+        let mut best = f64::INFINITY;
+        let mut rows = 0;
+        for _ in 0..3 {
+            let t = std::time::Instant::now();
+            rows = LogReader::open(&path, &ReadOptions::default())
+                .unwrap()
+                .map(Result::unwrap)
+                .count();
+            best = best.min(t.elapsed().as_secs_f64());
+        }
+        println!(
+            "read speed: {path}: {rows} rows in {best:.3} s = {:.0} rows/s",
+            rows as f64 / best
+        );
+    }
+}
+
+#[test]
+fn a_rosbag2_folder_reads_as_its_bag_file() {
+    let dir = tempfile::tempdir().unwrap();
+    let bag = dir.path().join("run_2026");
+    std::fs::create_dir(&bag).unwrap();
+    std::fs::write(
+        bag.join("metadata.yaml"),
+        "rosbag2_bagfile_information: {}\n",
+    )
+    .unwrap();
+    std::fs::copy(fixture("lowrate_mag.mcap"), bag.join("run_2026_0.mcap")).unwrap();
+    assert_eq!(detect(&bag), Some(BagFormat::Mcap));
+    assert_eq!(
+        LogReader::open(&bag, &ReadOptions::default())
+            .unwrap()
+            .count(),
+        300
+    );
+    std::fs::copy(fixture("lowrate_mag.mcap"), bag.join("run_2026_1.mcap")).unwrap();
+    let e = LogReader::open(&bag, &ReadOptions::default())
+        .unwrap_err()
+        .to_string();
+    assert!(
+        e.contains("split into 2 files") && e.contains("run_2026_1.mcap"),
+        "{e}"
+    );
+}
+
+/// Damaged bags are errors, never panics: the fixtures cut at and flipped at 150 pseudo-random
+/// places each (a fixed linear congruential sequence).
+#[test]
+fn damaged_bags_never_panic() {
+    let dir = tempfile::tempdir().unwrap();
+    let mut x: u64 = 0x2545_f491_4f6c_dd1d;
+    let mut next = |n: usize| {
+        x = x.wrapping_mul(6_364_136_223_846_793_005).wrapping_add(1);
+        ((x >> 33) as usize) % n.max(1)
+    };
+    for name in [
+        "lowrate_mag.mcap",
+        "nonmonotonic.mcap",
+        "broad01_head.bag",
+        "broad01_head.db3",
+    ] {
+        let bytes = std::fs::read(fixture(name)).unwrap();
+        let ext = name.rsplit('.').next().unwrap();
+        let p = dir.path().join(format!("damaged.{ext}"));
+        let mut errors = 0;
+        for k in 0..300 {
+            let mut b = bytes.clone();
+            if k % 2 == 0 {
+                b.truncate(next(bytes.len()));
+            } else {
+                for _ in 0..4 {
+                    let i = next(b.len());
+                    b[i] ^= 1 << next(8);
+                }
+            }
+            std::fs::write(&p, &b).unwrap();
+            if LogReader::open(&p, &ReadOptions::default())
+                .and_then(|mut r| r.read_all())
+                .is_err()
+            {
+                errors += 1;
+            }
+        }
+        println!("{name}: {errors} of 300 damaged copies refused, none panicked");
+        assert!(errors > 100, "{name}: {errors}");
+    }
 }
