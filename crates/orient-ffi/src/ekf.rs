@@ -323,7 +323,13 @@ impl<T: Real> OrientEstimate<T> {
     /// The C estimate of `e` in the earth frame `frame` (σ and bias NaN where the filter has
     /// none; the EKF always has them).
     pub fn from_estimate(e: &Estimate<T>, frame: orient_core::frame::EarthFrame) -> Self {
-        let q = frame.convert(e.frame, &e.q);
+        // The filter's own frame is passed through bit for bit (`convert` multiplies by a
+        // rotation that is the identity only to rounding for ENU and NWU).
+        let q = if frame == e.frame {
+            e.q
+        } else {
+            frame.convert(e.frame, &e.q)
+        };
         let a = |v: &Vector3<T>| [v.x, v.y, v.z];
         let deg = |v: &Vector3<T>| [v.x.to_deg(), v.y.to_deg(), v.z.to_deg()];
         let nan = T::c(f64::NAN);

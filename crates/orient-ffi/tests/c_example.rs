@@ -183,9 +183,12 @@ fn cli_fuse(bin: &Path, log: &Path, frame: &str) -> Vec<(f64, [f64; 4])> {
     parse_quats(&std::fs::read_to_string(&out).expect("read the fuse output"))
 }
 
-/// The largest angle between the rows' attitudes, degrees (and that time stamps match).
+/// The largest angle between the rows' attitudes, degrees (and that time stamps match); prints
+/// how many rows are bit-identical (both sides print numbers that read back exactly).
 fn max_angle_deg(a: &[(f64, [f64; 4])], b: &[(f64, [f64; 4])]) -> f64 {
     assert_eq!(a.len(), b.len(), "row counts differ");
+    let same = a.iter().zip(b).filter(|(x, y)| x == y).count();
+    println!("  bit-identical rows: {same} of {}", a.len());
     let q = |v: &[f64; 4]| {
         UnitQuaternion::new_normalize(orient_core::nalgebra::Quaternion::new(
             v[0], v[1], v[2], v[3],
