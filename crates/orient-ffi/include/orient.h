@@ -17,6 +17,22 @@
 // Earth frame North-West-Up.
 #define ORIENT_FRAME_NWU 2
 
+// Bytes that hold a `double` filter on every target (`orient_ekf_f64_size()` is the exact
+// need, at most this), for static buffers; the build fails if the filter outgrows it.
+#define ORIENT_EKF_F64_MEM_MAX 4096
+
+// Bytes that hold a `float` filter on every target, as [`ORIENT_EKF_F64_MEM_MAX`].
+#define ORIENT_EKF_F32_MEM_MAX 2560
+
+// Bytes that hold a prepared calibration on every target.
+#define ORIENT_CALIBRATION_MEM_MAX 4096
+
+// Bytes that hold a decoder on every target.
+#define ORIENT_DECODER_MEM_MAX 256
+
+// An alignment that suits every object (`_Alignas(ORIENT_MEM_ALIGN)` on a static buffer).
+#define ORIENT_MEM_ALIGN 8
+
 // The version of this library, `major * 10000 + minor * 100 + patch`.
 #define ORIENT_VERSION 100
 

@@ -129,15 +129,24 @@ pub unsafe extern "C" fn orient_decoder_decode(
         let got = d.decode(&mut rest);
         // SAFETY: null or writable (caller).
         unsafe { write_opt(consumed, all.len() - rest.len()) };
-        match got {
-            Some(p) => {
-                // SAFETY: non-null, writable (caller).
-                unsafe { packet.write(OrientPacket::from(&p)) };
-                OrientStatus::Ok
-            }
-            None => OrientStatus::NeedMore,
-        }
+        // SAFETY: non-null (checked), writable (caller).
+        unsafe { packet_out(got, packet) }
     })
+}
+
+/// Writes a completed packet: `Ok`, or `NeedMore` when there is none.
+///
+/// # Safety
+/// `packet` is non-null and writable.
+unsafe fn packet_out(got: Option<Packet>, packet: *mut OrientPacket) -> OrientStatus {
+    match got {
+        Some(p) => {
+            // SAFETY: the caller's contract.
+            unsafe { packet.write(OrientPacket::from(&p)) };
+            OrientStatus::Ok
+        }
+        None => OrientStatus::NeedMore,
+    }
 }
 
 /// End of stream: abandons the buffered partial packet and returns the complete packets hidden
@@ -160,14 +169,8 @@ pub unsafe extern "C" fn orient_decoder_finish(
             Ok(d) => d,
             Err(e) => return e,
         };
-        match d.finish() {
-            Some(p) => {
-                // SAFETY: non-null, writable (caller).
-                unsafe { packet.write(OrientPacket::from(&p)) };
-                OrientStatus::Ok
-            }
-            None => OrientStatus::NeedMore,
-        }
+        // SAFETY: non-null (checked), writable (caller).
+        unsafe { packet_out(d.finish(), packet) }
     })
 }
 

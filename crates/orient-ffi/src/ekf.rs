@@ -3,7 +3,7 @@
 //! ```c
 //! OrientEkfSettings s;
 //! orient_ekf_settings_default(ORIENT_FRAME_NED, &s);
-//! static _Alignas(16) unsigned char mem[ORIENT_EKF_F32_SIZE_MAX];  /* or orient_ekf_f32_size() */
+//! static _Alignas(ORIENT_MEM_ALIGN) unsigned char mem[ORIENT_EKF_F32_MEM_MAX];
 //! if (orient_ekf_f32_init(mem, sizeof mem, &s) != ORIENT_STATUS_OK) { /* … */ }
 //! OrientSampleF32 x = { t, {gx, gy, gz}, {ax, ay, az}, {mx, my, mz}, NAN };
 //! OrientEstimateF32 e;

@@ -14,13 +14,15 @@
 //!   null pointers, a buffer that is too small or misaligned, memory that was not initialised by
 //!   the matching `init` (a tag word is checked; this catches common mistakes, not every
 //!   stray pointer), settings out of range and singular calibration matrices are reported.
-//! * **No panic crosses the boundary.** The library code has no panicking paths on valid or
-//!   invalid input that the checks above let through (fixed-size arrays, no slicing by input
-//!   values). With the `std` feature (the default, host builds) every entry point also runs
-//!   under `catch_unwind` and turns a panic into [`OrientStatus::ErrPanic`]. Without `std`
-//!   (firmware), the library must be built with `panic = "abort"` (the default of the
-//!   `thumbv*-none-*` targets); the `panic-handler` feature adds a handler that stops in a loop
-//!   for C firmware without a Rust one.
+//! * **No panic crosses the boundary.** The code behind the entry points is written not to
+//!   panic on any input the checks above let through (fixed-size arrays, no slicing or
+//!   indexing by input values, non-finite samples rejected by the filter itself); the tests
+//!   exercise it, but the compiler still emits bounds-check panics, so this is not proven.
+//!   With the `std` feature (the default, host builds) every entry point runs under
+//!   `catch_unwind` and turns a panic into [`OrientStatus::ErrPanic`]. Without `std`
+//!   (firmware) there is no unwinding: build with `panic = "abort"` (the default of the
+//!   `thumbv*-none-*` targets); a panic then ends in the firmware's panic handler — the
+//!   `panic-handler` feature adds one that stops in a loop, for C firmware without a Rust one.
 //! * **Units and conventions** are those of the Rust crates: rad/s, m/s², µT (NaN: no
 //!   magnetometer sample), seconds; quaternions `(w, x, y, z)`, Hamilton, sensor-to-earth; Euler
 //!   angles yaw-pitch-roll Z-Y-X in degrees (CH Robotics AN-1005); earth frame NED, ENU or NWU
@@ -73,6 +75,30 @@ pub const ORIENT_FRAME_NED: u32 = 0;
 pub const ORIENT_FRAME_ENU: u32 = 1;
 /// Earth frame North-West-Up.
 pub const ORIENT_FRAME_NWU: u32 = 2;
+
+/// Bytes that hold a `double` filter on every target (`orient_ekf_f64_size()` is the exact
+/// need, at most this), for static buffers; the build fails if the filter outgrows it.
+pub const ORIENT_EKF_F64_MEM_MAX: usize = 4096;
+/// Bytes that hold a `float` filter on every target, as [`ORIENT_EKF_F64_MEM_MAX`].
+pub const ORIENT_EKF_F32_MEM_MAX: usize = 2560;
+/// Bytes that hold a prepared calibration on every target.
+pub const ORIENT_CALIBRATION_MEM_MAX: usize = 4096;
+/// Bytes that hold a decoder on every target.
+pub const ORIENT_DECODER_MEM_MAX: usize = 256;
+/// An alignment that suits every object (`_Alignas(ORIENT_MEM_ALIGN)` on a static buffer).
+pub const ORIENT_MEM_ALIGN: usize = 8;
+
+const _: () = {
+    use orient_core::models::ImuModel;
+    assert!(slot_size::<ekf::EkfState<f64>>() <= ORIENT_EKF_F64_MEM_MAX);
+    assert!(slot_size::<ekf::EkfState<f32>>() <= ORIENT_EKF_F32_MEM_MAX);
+    assert!(slot_size::<ImuModel<f64>>() <= ORIENT_CALIBRATION_MEM_MAX);
+    assert!(slot_size::<orient_protocol::Decoder>() <= ORIENT_DECODER_MEM_MAX);
+    assert!(slot_align::<ekf::EkfState<f64>>() <= ORIENT_MEM_ALIGN);
+    assert!(slot_align::<ekf::EkfState<f32>>() <= ORIENT_MEM_ALIGN);
+    assert!(slot_align::<ImuModel<f64>>() <= ORIENT_MEM_ALIGN);
+    assert!(slot_align::<orient_protocol::Decoder>() <= ORIENT_MEM_ALIGN);
+};
 
 /// The version of this library, `major * 10000 + minor * 100 + patch`.
 pub const ORIENT_VERSION: u32 = 100;

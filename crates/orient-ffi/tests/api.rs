@@ -50,6 +50,9 @@ fn sizes_and_alignments_fit_a_16_byte_buffer() {
         assert!(a <= 16 && a.is_power_of_two(), "{a}");
     }
     assert!(orient_ekf_f32_size() < orient_ekf_f64_size());
+    assert!(orient_ekf_f64_size() <= ORIENT_EKF_F64_MEM_MAX);
+    assert!(orient_ekf_f32_size() <= ORIENT_EKF_F32_MEM_MAX);
+    assert!(orient_ekf_f64_align() <= ORIENT_MEM_ALIGN);
     println!(
         "sizes: ekf f64 {} B, ekf f32 {} B, calibration {} B, decoder {} B",
         orient_ekf_f64_size(),
