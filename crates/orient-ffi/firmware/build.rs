@@ -1,4 +1,5 @@
-//! Links with cortex-m-rt's `link.x` (it includes `memory.x`) and compiles a short real log
+//! Links with cortex-m-rt's `link.x` (it includes `memory.x`), writes the linker map to
+//! `<target>/thumbv7em-none-eabihf/<profile>/orient-firmware.map`, and compiles a short real log
 //! into the firmware: rows `FIRST_ROW .. FIRST_ROW + ROWS` of the bundled BROAD excerpt
 //! (data/broad_excerpt, CC BY 4.0, Laidig et al. 2021), each value parsed as f64 and rounded
 //! to f32 — what the host test does with the same rows — and written as exact bit patterns.
@@ -17,6 +18,11 @@ fn main() {
     std::fs::copy("memory.x", out.join("memory.x")).expect("copy memory.x");
     println!("cargo:rustc-link-search={}", out.display());
     println!("cargo:rustc-link-arg=-Tlink.x");
+    // The linker map, beside the ELF (OUT_DIR is <profile>/build/<crate>-<hash>/out).
+    if let Some(profile_dir) = out.ancestors().nth(3) {
+        let map = profile_dir.join("orient-firmware.map");
+        println!("cargo:rustc-link-arg=-Map={}", map.display());
+    }
     println!("cargo:rerun-if-changed=memory.x");
 
     let log = "../../../data/broad_excerpt/01_undisturbed_slow_rotation_A_25-85s.csv";

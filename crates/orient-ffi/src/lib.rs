@@ -2,7 +2,7 @@
 //!
 //! The C API of **orient**: the orientation EKF in `f32` and `f64`, the AN-1008 calibration
 //! models and the UM6/UM7/GP9 packet decoder, callable from C through the generated header
-//! `include/orient.h` (cbindgen; `tests/header.rs` fails when it is stale).
+//! `include/orient.h` (cbindgen; `tests/ffi/header.rs` fails when it is stale).
 //!
 //! ## Rules of the interface
 //! * **Caller-provided memory, no allocation.** Every object (filter, calibration model,

@@ -23,7 +23,7 @@ fn header_is_current() {
     assert!(
         current == generated,
         "{} is stale (it differs from what cbindgen generates from the source): regenerate it \
-         with `ORIENT_BLESS=1 cargo test -p orient-ffi --test header` and commit it",
+         with `ORIENT_BLESS=1 cargo test -p orient-ffi --test ffi header` and commit it",
         path.display()
     );
 }
