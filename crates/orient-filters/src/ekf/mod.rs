@@ -153,7 +153,7 @@ impl<T: Real> Params<T> {
             up_s: up.z,
             psi_ref: c(libm_atan2(mref.y, mref.x)),
             psi_cs: {
-                let h = (mref.x * mref.x + mref.y * mref.y).sqrt();
+                let h = <f64 as nalgebra::ComplexField>::sqrt(mref.x * mref.x + mref.y * mref.y);
                 (c(mref.x / h), c(mref.y / h))
             },
             gyro_var_density: c(sq(s.gyro_noise_dps_rt_hz * d2r)),
