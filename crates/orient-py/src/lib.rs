@@ -997,6 +997,43 @@ fn mag_delay<'py>(
     Ok(d)
 }
 
+/// The BROAD errors of attitudes against a reference (see `orient.errors_deg`).
+#[pyfunction]
+#[pyo3(signature = (quat, ref_quat, frame, ref_frame))]
+fn errors_deg<'py>(
+    py: Python<'py>,
+    quat: PyReadonlyArray2<'py, f64>,
+    ref_quat: PyReadonlyArray2<'py, f64>,
+    frame: &str,
+    ref_frame: &str,
+) -> PyResult<Bound<'py, PyArray2<f64>>> {
+    let (frame, ref_frame) = (parse_frame(frame)?, parse_frame(ref_frame)?);
+    let q = quat.as_array();
+    let r = ref_quat.as_array();
+    if q.shape()[1] != 4 || r.shape() != q.shape() {
+        return Err(bad(format!(
+            "quat and ref_quat must be N×4 arrays of the same N, got {:?} and {:?}",
+            q.shape(),
+            r.shape()
+        )));
+    }
+    let unit = |a: numpy::ndarray::ArrayView1<'_, f64>| {
+        let v = orient::orient_core::nalgebra::Quaternion::new(a[0], a[1], a[2], a[3]);
+        (v.norm() > 1e-9 && v.coords.iter().all(|x| x.is_finite()))
+            .then(|| orient::UnitQuaternion::from_quaternion(v))
+    };
+    let mut out = Vec::with_capacity(3 * q.shape()[0]);
+    for (a, b) in q.rows().into_iter().zip(r.rows()) {
+        match (unit(a), unit(b)) {
+            (Some(a), Some(b)) => {
+                out.extend(orient::score::errors_rad(&a, frame, &b, ref_frame).map(f64::to_degrees))
+            }
+            _ => out.extend([f64::NAN; 3]),
+        }
+    }
+    PyArray1::from_vec(py, out).reshape([q.shape()[0], 3])
+}
+
 /// The filter names, default first.
 #[pyfunction]
 fn filters() -> Vec<&'static str> {
@@ -1014,6 +1051,7 @@ fn _orient(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(decode_packets, m)?)?;
     m.add_function(wrap_pyfunction!(mag_delay, m)?)?;
     m.add_function(wrap_pyfunction!(filters, m)?)?;
+    m.add_function(wrap_pyfunction!(errors_deg, m)?)?;
     m.add("__version__", env!("CARGO_PKG_VERSION"))?;
     Ok(())
 }

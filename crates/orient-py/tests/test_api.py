@@ -180,3 +180,14 @@ def test_help_explains_units_and_frames():
     doc = orient.fuse.__doc__
     for word in ("rad/s", "m/s²", "µT", "NED", "sensor-to-earth", "w x y z"):
         assert word in doc, word
+
+
+def test_errors_deg_reproduces_the_score(excerpt):
+    r = orient.fuse(excerpt.gyr, excerpt.acc, excerpt.mag, t_s=excerpt.t_s)
+    e = orient.errors_deg(r.quat, excerpt.ref_quat, frame="ned", ref_frame="enu")
+    # The score counts rows with movement = 1 and a reference (NaN rows: reference lost).
+    moving = (excerpt.movement == 1) & np.isfinite(excerpt.ref_quat).all(axis=1)
+    rmse = np.sqrt(np.mean(e[moving] ** 2, axis=0))
+    np.testing.assert_allclose(rmse, orient.fuse_log(EXCERPT, ref_frame="enu").rmse_deg, rtol=1e-9)
+    same = orient.errors_deg(excerpt.ref_quat, excerpt.ref_quat, frame="enu")
+    assert np.nanmax(same) < 1e-6

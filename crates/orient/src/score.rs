@@ -48,8 +48,7 @@ impl Score {
         if let Some(r) = ref_q
             && movement.unwrap_or(true)
         {
-            let q = ref_frame.convert(e.frame, &e.q);
-            let (t, h, i) = orient_bench::broad::sample_errors(&q, r);
+            let [t, h, i] = errors_rad(&e.q, e.frame, r, ref_frame);
             self.sq[0] += t * t;
             self.sq[1] += h * h;
             self.sq[2] += i * i;
@@ -64,6 +63,26 @@ impl Score {
                 .map(|s| (s / self.scored as f64).sqrt().to_degrees())
         })
     }
+}
+
+/// The BROAD errors of one attitude `q` (in `frame`) against the reference `r` (in
+/// `ref_frame`), rad: total, heading, inclination.
+///
+/// ```
+/// use orient::{EarthFrame, UnitQuaternion};
+/// let q = UnitQuaternion::from_euler_angles(0.0, 0.0, 0.1);
+/// let [t, h, i] = orient::score::errors_rad(&q, EarthFrame::Enu, &UnitQuaternion::identity(), EarthFrame::Enu);
+/// assert!((t - 0.1).abs() < 1e-9 && (h - 0.1).abs() < 1e-9 && i.abs() < 1e-9);
+/// ```
+pub fn errors_rad(
+    q: &UnitQuaternion<f64>,
+    frame: EarthFrame,
+    r: &UnitQuaternion<f64>,
+    ref_frame: EarthFrame,
+) -> [f64; 3] {
+    let q = ref_frame.convert(frame, q);
+    let (t, h, i) = orient_bench::broad::sample_errors(&q, r);
+    [t, h, i]
 }
 
 /// Plausibility of the units: the median accelerometer norm over the first rows should be

@@ -18,7 +18,7 @@ Conventions
 Main entry points: :func:`fuse`, :func:`fuse_log`, the streaming filters :class:`Ekf`,
 :class:`Madgwick`, :class:`Mahony`, :class:`Complementary`, :class:`ChrEuler`,
 :class:`ChrQuaternion`, :func:`read_log`, :class:`Calibration`, :func:`mag_delay`,
-:mod:`orient.protocol`.
+:func:`errors_deg` (scoring against a reference), :mod:`orient.protocol`.
 """
 
 from __future__ import annotations
@@ -47,6 +47,7 @@ __all__ = [
     "Mahony",
     "MagDelay",
     "OrientError",
+    "errors_deg",
     "fuse",
     "fuse_log",
     "mag_delay",
@@ -496,6 +497,27 @@ def mag_delay(
             raise ValueError("give t_s (s) or rate_hz (Hz)")
         t = np.arange(n, dtype=np.float64) / rate_hz
     return MagDelay(**_orient.mag_delay(t, g, m, max_delay_ms, horizon_ms))
+
+
+def errors_deg(
+    quat: Any,
+    ref_quat: Any,
+    *,
+    frame: str = "ned",
+    ref_frame: Optional[str] = None,
+) -> np.ndarray:
+    """The BROAD errors of each attitude against a reference, degrees: an N×3 array of
+    (total, heading, inclination); NaN rows where the reference is NaN.
+
+    ``quat`` (N×4, w x y z, sensor-to-earth in ``frame``) and ``ref_quat`` (the same in
+    ``ref_frame``, default ``frame``; BROAD's reference is "enu"). The RMSE over rows with
+    movement is ``np.sqrt(np.nanmean(e[movement == 1] ** 2, axis=0))``, as ``orient fuse``
+    reports it.
+    """
+    q = _rows("quat", quat, width=4)
+    r = _rows("ref_quat", ref_quat, q.shape[0], width=4)
+    _frame(frame)
+    return _orient.errors_deg(q, r, frame, _frame(ref_frame or frame, "ref_frame"))
 
 
 from . import protocol  # noqa: E402  (after the names it uses)
