@@ -32,16 +32,16 @@ def main() -> None:
     dt = float(np.median(np.diff(log.t_s)))
     moving = log.movement == 1
 
-    start = time.perf_counter()
-    ours = orient.fuse(log.gyr, log.acc, log.mag, t_s=log.t_s, frame="enu")
-    t_orient = time.perf_counter() - start
-    start = time.perf_counter()
     # VQF needs a magnetometer sample on every row: rows without one repeat the last.
     mag = log.mag.copy()
     for i in range(1, len(mag)):
         if np.isnan(mag[i]).any():
             mag[i] = mag[i - 1]
-    theirs = vqf.VQF(dt).updateBatch(log.gyr, log.acc, np.ascontiguousarray(mag))["quat9D"]
+    start = time.perf_counter()
+    ours = orient.fuse(log.gyr, log.acc, log.mag, t_s=log.t_s, frame="enu")
+    t_orient = time.perf_counter() - start
+    start = time.perf_counter()
+    theirs = vqf.VQF(dt).updateBatch(log.gyr, log.acc, mag)["quat9D"]
     t_vqf = time.perf_counter() - start
 
     fig, ax = plt.subplots(figsize=(11, 4))
