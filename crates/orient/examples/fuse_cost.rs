@@ -1,5 +1,6 @@
-//! The cost per sample of the fusion pipeline on a log, without I/O:
-//! `cargo run --release -p orient --example fuse_cost -- LOG.csv [FILTER]`.
+//! The cost per sample of the fusion pipeline on a log, without I/O, beside the filter alone
+//! (the best of several rounds):
+//! `cargo run --release -p orient --example fuse_cost -- [LOG.csv] [FILTER]`.
 
 use orient::{FuseOptions, LogReader, ReadOptions, fuse_samples};
 use std::time::Instant;
@@ -19,32 +20,29 @@ fn main() -> anyhow::Result<()> {
         .into_iter()
         .map(|r| r.sample)
         .collect();
+    let n = samples.len() as f64;
     let opts = FuseOptions {
         filter: filter.clone(),
         ..Default::default()
     };
-    let mut filt = orient::FilterChoice::new(&filter, opts.frame).build()?;
-    for round in 0..8 {
+    let mut alone = orient::FilterChoice::new(&filter, opts.frame).build()?;
+    let (mut best_pipeline, mut best_alone, mut check) = (f64::INFINITY, f64::INFINITY, 0.0);
+    for _ in 0..5 {
         let start = Instant::now();
         let (est, _) = fuse_samples(&samples, &opts)?;
-        let pipeline = start.elapsed().as_secs_f64() * 1e9 / samples.len() as f64;
-        filt.reset();
+        best_pipeline = best_pipeline.min(start.elapsed().as_secs_f64() * 1e9 / n);
+        check += est.estimates.last().map_or(0.0, |e| e.q.w);
+        alone.reset();
         let start = Instant::now();
-        let mut sink = 0.0;
         for s in &samples {
-            sink += filt.update(s).q.w;
+            check += alone.update(s).q.w;
         }
-        let bare = start.elapsed().as_secs_f64() * 1e9 / samples.len() as f64;
-        let start = Instant::now();
-        for e in &est.estimates {
-            sink += orient::Euler::from_quaternion(&e.q).to_degrees()[0];
-        }
-        let euler = start.elapsed().as_secs_f64() * 1e9 / samples.len() as f64;
-        println!("euler {euler:.0} ns/sample");
-        println!(
-            "round {round}: {filter} pipeline {pipeline:.0} ns/sample, filter alone {bare:.0} ns/sample ({} rows, {sink:.1})",
-            est.estimates.len()
-        );
+        best_alone = best_alone.min(start.elapsed().as_secs_f64() * 1e9 / n);
     }
+    println!(
+        "{filter} on {} samples: pipeline {best_pipeline:.0} ns per sample, the filter alone \
+         {best_alone:.0} ns (checksum {check:.3})",
+        samples.len()
+    );
     Ok(())
 }
