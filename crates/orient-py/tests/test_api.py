@@ -190,4 +190,4 @@ def test_errors_deg_reproduces_the_score(excerpt):
     rmse = np.sqrt(np.mean(e[moving] ** 2, axis=0))
     np.testing.assert_allclose(rmse, orient.fuse_log(EXCERPT, ref_frame="enu").rmse_deg, rtol=1e-9)
     same = orient.errors_deg(excerpt.ref_quat, excerpt.ref_quat, frame="enu")
-    assert np.nanmax(same) < 1e-6
+    assert np.nanmax(same) < 1e-5  # degrees: the rounding of an angle near zero
