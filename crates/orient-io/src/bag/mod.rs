@@ -106,16 +106,13 @@ pub fn detect(path: &Path) -> Option<BagFormat> {
     let mut head = [0u8; 16];
     // Only a regular file is peeked at: reading a FIFO or a terminal would take its bytes
     // from the CSV reader (or block).
+    // The file is not even opened otherwise: opening a FIFO waits for its writer and closing
+    // it again would leave the writer with a broken pipe before the CSV reader opens it.
     let regular = std::fs::metadata(path).is_ok_and(|m| m.is_file());
-    let n = std::fs::File::open(path)
-        .and_then(|f| {
-            if regular {
-                Ok(f)
-            } else {
-                Err(std::io::Error::other("not a regular file"))
-            }
-        })
-        .and_then(|mut f| {
+    let peeked = if !regular {
+        Ok(0)
+    } else {
+        std::fs::File::open(path).and_then(|mut f| {
             let mut n = 0;
             while n < head.len() {
                 let k = f.read(&mut head[n..])?;
@@ -126,7 +123,8 @@ pub fn detect(path: &Path) -> Option<BagFormat> {
             }
             Ok(n)
         })
-        .unwrap_or(0);
+    };
+    let n = peeked.unwrap_or(0);
     let head = &head[..n];
     if head.starts_with(MCAP_MAGIC) {
         return Some(BagFormat::Mcap);
