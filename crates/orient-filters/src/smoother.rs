@@ -25,7 +25,7 @@ use crate::ekf::{
 };
 use alloc::vec::Vec;
 use nalgebra::{UnitQuaternion, Vector3};
-use orient_core::filter::Estimate;
+use orient_core::filter::{Estimate, OrientationFilter};
 use orient_core::{ImuSample, Real};
 
 /// Collects the forward pass of an EKF over a log and smooths it.
@@ -40,8 +40,6 @@ pub struct RtsSmoother<T: Real> {
     /// [`Self::finish`] runs the forward pass again with the delay the first pass ended on,
     /// so that the whole log is smoothed with the delay learnt from the log itself.
     replay: Option<Replay<T>>,
-    /// The record of a step of the delay-learning pass (not kept).
-    scratch: StepRecord<T>,
 }
 
 /// What [`RtsSmoother::finish`] needs to run the forward pass again.
@@ -64,7 +62,6 @@ impl<T: Real> RtsSmoother<T> {
                 samples: Vec::new(),
                 aids: Vec::new(),
             }),
-            scratch: StepRecord::default(),
         }
     }
 
@@ -73,7 +70,7 @@ impl<T: Real> RtsSmoother<T> {
         let e = if let Some(r) = self.replay.as_mut() {
             // This pass only learns the delay: [`Self::finish`] records the pass it smooths.
             r.samples.push(*sample);
-            self.ekf.update_recorded(sample, &mut self.scratch)
+            OrientationFilter::update(&mut self.ekf, sample)
         } else {
             let mut rec = StepRecord::default();
             let e = self.ekf.update_recorded(sample, &mut rec);
@@ -254,7 +251,6 @@ pub fn smooth<T: Real>(settings: EkfSettings, samples: &[ImuSample<T>]) -> Vec<E
 mod tests {
     use super::*;
     use crate::ekf::tests::{Rng, Sim, errors};
-    use orient_core::filter::OrientationFilter;
 
     fn smoother_beats_filter<T: Real>() {
         let dt = 0.01;
