@@ -12,13 +12,20 @@ use std::io::Write;
 fn main() {
     let mut args = std::env::args().skip(1);
     let path = args.next().expect("trial");
-    let mut s = EkfSettings::with_frame(EarthFrame::Enu);
-    let mut smoothed = false;
+    let rest: Vec<String> = args.by_ref().collect();
+    // The smoother's own defaults with --smooth, as `orient fuse --smooth` and `sweep --smooth`.
+    let smoothed = rest.iter().any(|a| a == "--smooth");
+    let mut s = if smoothed {
+        EkfSettings::offline_with_frame(EarthFrame::Enu)
+    } else {
+        EkfSettings::with_frame(EarthFrame::Enu)
+    };
     let mut from = f64::NEG_INFINITY;
+    let mut args = rest.into_iter();
     while let Some(a) = args.next() {
         match a.as_str() {
             "--set" => settings_override(&mut s, &args.next().unwrap()).unwrap(),
-            "--smooth" => smoothed = true,
+            "--smooth" => {}
             "--from" => from = args.next().unwrap().parse().unwrap(),
             _ => panic!("{a}"),
         }

@@ -1,22 +1,15 @@
 //! The checked-in C header `include/orient.h` must be what cbindgen generates from the source
-//! now: CI fails when it is stale.
+//! now (the build script writes it into `OUT_DIR` with the `header` feature): CI fails when it
+//! is stale.
 
-use std::path::Path;
-
+#[cfg(feature = "header")]
 #[test]
 fn header_is_current() {
-    let dir = Path::new(env!("CARGO_MANIFEST_DIR"));
-    let config = cbindgen::Config::from_file(dir.join("cbindgen.toml")).expect("cbindgen.toml");
-    let mut generated = Vec::new();
-    cbindgen::Builder::new()
-        .with_crate(dir)
-        .with_config(config)
-        .generate()
-        .expect("cbindgen could not generate the header")
-        .write(&mut generated);
-    let path = dir.join("include/orient.h");
+    use std::path::Path;
+    let generated: &[u8] = include_bytes!(concat!(env!("OUT_DIR"), "/orient.h"));
+    let path = Path::new(env!("CARGO_MANIFEST_DIR")).join("include/orient.h");
     if std::env::var_os("ORIENT_BLESS").is_some() {
-        std::fs::write(&path, &generated).expect("cannot write include/orient.h");
+        std::fs::write(&path, generated).expect("cannot write include/orient.h");
         return;
     }
     let current = std::fs::read(&path).unwrap_or_default();
