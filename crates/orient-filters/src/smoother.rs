@@ -86,9 +86,9 @@ impl<T: Real> RtsSmoother<T> {
     /// the [`Self::push`] of the first sample at or after `t_s`.
     pub fn aid_velocity(&mut self, t_s: f64, v_earth_m_s: Vector3<T>) {
         self.ekf.aid_velocity(t_s, v_earth_m_s);
-        let next = self.records.len();
         if let Some(r) = self.replay.as_mut() {
-            r.aids.push((next, t_s, v_earth_m_s));
+            // The index of the sample it precedes (records are kept only by the second pass).
+            r.aids.push((r.samples.len(), t_s, v_earth_m_s));
         }
     }
 
@@ -124,49 +124,198 @@ impl<T: Real> RtsSmoother<T> {
         }
         let n = self.records.len();
         let settings = *self.ekf.settings();
-        let fl = floors(&settings);
-        let g_up = settings.frame.up::<T>() * T::c(settings.gravity_m_s2);
         let mut out = self.forward;
         if n == 0 {
             return out;
         }
-        let mut q_s = self.records[n - 1].q_upd;
-        let mut b_s = self.records[n - 1].b_upd;
-        let mut p_s = self.records[n - 1].p_upd;
+        let out_ctx = Output::new(&settings);
+        let mut state = Smoothed::at(&self.records[n - 1]);
         for k in (0..n.saturating_sub(1)).rev() {
             let cur = &self.records[k];
             let next = &self.records[k + 1];
-            if !cur.valid {
-                continue;
-            }
-            if !next.valid || next.starts_here {
-                // A new forward chain starts at k+1: k is the end of the previous one.
-                q_s = cur.q_upd;
-                b_s = cur.b_upd;
-                p_s = cur.p_upd;
-            } else if let Some((q, b, p)) = backward_step(cur, next, &q_s, &b_s, &p_s) {
-                q_s = q;
-                b_s = b;
-                p_s = p;
-            } else {
-                q_s = cur.q_upd;
-                b_s = cur.b_upd;
-                p_s = cur.p_upd;
-            }
-            let e = &mut out[k];
-            if e.flags.initialised {
-                let rot = q_s.to_rotation_matrix().into_inner();
-                e.q = q_s;
-                e.gyro_bias = Some(b_s);
-                let reported = reported_att_cov(&p_s, T::c(fl.0), T::c(fl.1));
-                e.sigma_rpy = Some(sigma_rpy(&rot, &reported));
-                e.sigma_tilt_heading = Some(sigma_tilt_heading(&reported));
-                e.lin_acc_earth = rot * self.acc[k] - g_up;
-                e.lin_acc_body = rot.transpose() * e.lin_acc_earth;
-            }
+            state.step_back(cur, next, &mut out[k], &self.acc[k], &out_ctx);
         }
         out
     }
+
+    /// The forward filter in its current state (the first pass's, when the magnetometer delay
+    /// is learnt online), for [`smooth_segmented`] to go on with when a log outgrows memory.
+    pub fn into_filter(self) -> Ekf<T> {
+        self.ekf
+    }
+}
+
+/// What turns a smoothed state into an output estimate: the σ floors and gravity.
+struct Output<T: Real> {
+    floors: (f64, f64),
+    g_up: Vector3<T>,
+}
+
+impl<T: Real> Output<T> {
+    fn new(settings: &EkfSettings) -> Self {
+        Self {
+            floors: floors(settings),
+            g_up: settings.frame.up::<T>() * T::c(settings.gravity_m_s2),
+        }
+    }
+}
+
+/// The smoothed state of the backward recursion at the sample after the one being smoothed.
+#[derive(Clone, Copy, Debug)]
+struct Smoothed<T: Real> {
+    q: UnitQuaternion<T>,
+    b: Vector3<T>,
+    p: Mat6<T>,
+}
+
+impl<T: Real> Smoothed<T> {
+    /// The updated state of the last sample, where the recursion starts.
+    fn at(rec: &StepRecord<T>) -> Self {
+        Self {
+            q: rec.q_upd,
+            b: rec.b_upd,
+            p: rec.p_upd,
+        }
+    }
+
+    /// One backward step from the smoothed state at k+1 (`self`, `next` its record) to k
+    /// (`cur`), writing the smoothed estimate into `e` (the forward estimate of k, whose flags
+    /// stay); `acc` is sample k's specific force.
+    fn step_back(
+        &mut self,
+        cur: &StepRecord<T>,
+        next: &StepRecord<T>,
+        e: &mut Estimate<T>,
+        acc: &Vector3<T>,
+        o: &Output<T>,
+    ) {
+        if !cur.valid {
+            return;
+        }
+        if !next.valid || next.starts_here {
+            // A new forward chain starts at k+1: k is the end of the previous one.
+            *self = Self::at(cur);
+        } else if let Some((q, b, p)) = backward_step(cur, next, &self.q, &self.b, &self.p) {
+            *self = Self { q, b, p };
+        } else {
+            *self = Self::at(cur);
+        }
+        if e.flags.initialised {
+            let rot = self.q.to_rotation_matrix().into_inner();
+            e.q = self.q;
+            e.gyro_bias = Some(self.b);
+            let reported = reported_att_cov(&self.p, T::c(o.floors.0), T::c(o.floors.1));
+            e.sigma_rpy = Some(sigma_rpy(&rot, &reported));
+            e.sigma_tilt_heading = Some(sigma_tilt_heading(&reported));
+            e.lin_acc_earth = rot * acc - o.g_up;
+            e.lin_acc_body = rot.transpose() * e.lin_acc_earth;
+        }
+    }
+}
+
+/// Random access to the samples of a recorded log, for [`smooth_segmented`] (in the `orient`
+/// facade, a temporary file of fixed-size records).
+pub trait SampleSource<T: Real> {
+    /// The error of a read.
+    type Error;
+    /// The number of samples.
+    fn len(&self) -> usize;
+    /// Whether there are no samples.
+    fn is_empty(&self) -> bool {
+        self.len() == 0
+    }
+    /// Replaces `out` with samples `start..start + n`.
+    fn read(
+        &mut self,
+        start: usize,
+        n: usize,
+        out: &mut Vec<ImuSample<T>>,
+    ) -> Result<(), Self::Error>;
+}
+
+/// The smoother in bounded memory: the same estimates as [`RtsSmoother`] (bit for bit) for a
+/// log of any length, keeping only one segment of `segment` step records and a checkpoint of
+/// the filter per segment.
+///
+/// The forward pass runs once over `src` keeping a copy of the filter at the start of every
+/// segment (checkpointing, as in the checkpointed smoothers of adjoint and RTS computations,
+/// e.g. A. Griewank, "Achieving logarithmic growth of temporal and spatial complexity in
+/// reverse automatic differentiation", Optim. Methods Softw. 1(1), 1992, here with one level
+/// of equidistant checkpoints). The backward pass then takes the segments from the last to
+/// the first: it runs the forward filter again from the segment's checkpoint, recording its
+/// steps, and carries the RTS recursion through them. `settings` must fix the magnetometer
+/// delay (a finite [`EkfSettings::mag_delay_s`]: the facade runs the delay-learning pass
+/// while it stores the samples). `aids` are the velocity fixes (index of the sample they
+/// precede, time s, earth-frame velocity m/s), sorted by index. `emit(start, estimates)`
+/// receives each segment's smoothed estimates in order, the segments from the last to the
+/// first.
+pub fn smooth_segmented<T: Real, S: SampleSource<T>>(
+    settings: EkfSettings,
+    aids: &[(usize, f64, Vector3<T>)],
+    src: &mut S,
+    segment: usize,
+    mut emit: impl FnMut(usize, &[Estimate<T>]) -> Result<(), S::Error>,
+) -> Result<(), S::Error> {
+    let n = src.len();
+    let seg = segment.max(2);
+    if n == 0 {
+        return Ok(());
+    }
+    let apply_aids = |ekf: &mut Ekf<T>, next: &mut usize, k: usize| {
+        while let Some((_, t, v)) = aids.get(*next).filter(|a| a.0 <= k) {
+            ekf.aid_velocity(*t, *v);
+            *next += 1;
+        }
+    };
+    // The forward pass, with a checkpoint at the start of every segment.
+    let mut ekf = Ekf::new(settings);
+    let mut checkpoints = Vec::with_capacity(n.div_ceil(seg));
+    let mut buf = Vec::with_capacity(seg);
+    let mut next_aid = 0;
+    for a in (0..n).step_by(seg) {
+        checkpoints.push(ekf.clone());
+        src.read(a, seg.min(n - a), &mut buf)?;
+        for (i, x) in buf.iter().enumerate() {
+            apply_aids(&mut ekf, &mut next_aid, a + i);
+            OrientationFilter::update(&mut ekf, x);
+        }
+    }
+    drop(ekf);
+    // The backward pass, segment by segment from the last.
+    let o = Output::new(&settings);
+    let mut records: Vec<StepRecord<T>> = Vec::with_capacity(seg);
+    let mut out: Vec<Estimate<T>> = Vec::with_capacity(seg);
+    // The record and smoothed state of the first sample of the segment after the current one.
+    let mut carry: Option<(StepRecord<T>, Smoothed<T>)> = None;
+    while let Some(mut ekf) = checkpoints.pop() {
+        let a = checkpoints.len() * seg;
+        let m = seg.min(n - a);
+        src.read(a, m, &mut buf)?;
+        records.clear();
+        out.clear();
+        let mut next_aid = aids.partition_point(|x| x.0 < a);
+        for (i, x) in buf.iter().enumerate() {
+            apply_aids(&mut ekf, &mut next_aid, a + i);
+            let mut rec = StepRecord::default();
+            out.push(ekf.update_recorded(x, &mut rec));
+            records.push(rec);
+        }
+        let (mut state, last) = match &carry {
+            Some((_, s)) => (*s, m),
+            None => (Smoothed::at(&records[m - 1]), m - 1),
+        };
+        for k in (0..last).rev() {
+            let next = if k + 1 < m {
+                &records[k + 1]
+            } else {
+                &carry.as_ref().expect("a later segment").0
+            };
+            state.step_back(&records[k], next, &mut out[k], &buf[k].acc, &o);
+        }
+        carry = Some((records[0], state));
+        emit(a, &out)?;
+    }
+    Ok(())
 }
 
 /// One RTS step from the smoothed state at k+1 to k. `None` when the predicted covariance
@@ -251,6 +400,122 @@ pub fn smooth<T: Real>(settings: EkfSettings, samples: &[ImuSample<T>]) -> Vec<E
 mod tests {
     use super::*;
     use crate::ekf::tests::{Rng, Sim, errors};
+
+    impl<T: Real> SampleSource<T> for &[ImuSample<T>] {
+        type Error = ();
+        fn len(&self) -> usize {
+            <[ImuSample<T>]>::len(self)
+        }
+        fn read(&mut self, start: usize, n: usize, out: &mut Vec<ImuSample<T>>) -> Result<(), ()> {
+            out.clear();
+            out.extend_from_slice(&self[start..start + n]);
+            Ok(())
+        }
+    }
+
+    /// A log with motion, a magnetic disturbance, a time gap (a new forward chain) and
+    /// velocity fixes.
+    fn segment_log() -> (Vec<ImuSample<f64>>, Vec<(usize, f64, Vector3<f64>)>) {
+        let dt = 0.01;
+        let mut sim = Sim::new(31, dt);
+        let mut samples = Vec::new();
+        for k in 0..3000 {
+            let t = k as f64 * dt;
+            let w = Vector3::new(0.7 * (0.8 * t).sin(), 0.5 * (0.3 * t).cos(), 0.4);
+            let a = Vector3::new((2.0 * t).sin(), (1.5 * t).cos(), 0.3);
+            let d = if (12.0..16.0).contains(&t) {
+                Vector3::new(10.0, -5.0, 8.0)
+            } else {
+                Vector3::zeros()
+            };
+            let mut x = sim.step::<f64>(w, a, d);
+            if k >= 2000 {
+                x.t_s += 5.0;
+            }
+            samples.push(x);
+        }
+        let aids = (0..3000)
+            .step_by(97)
+            .map(|k| {
+                let t = samples[k].t_s;
+                (
+                    k,
+                    t,
+                    Vector3::new((0.5 * t).sin(), (0.3 * t).cos(), 0.1 * t.sin()),
+                )
+            })
+            .collect();
+        (samples, aids)
+    }
+
+    fn in_memory(
+        settings: EkfSettings,
+        samples: &[ImuSample<f64>],
+        aids: &[(usize, f64, Vector3<f64>)],
+    ) -> Vec<Estimate<f64>> {
+        let mut s = RtsSmoother::new(settings);
+        let mut next = aids.iter().peekable();
+        for (k, x) in samples.iter().enumerate() {
+            while let Some((_, t, v)) = next.next_if(|a| a.0 <= k) {
+                s.aid_velocity(*t, *v);
+            }
+            s.push(x);
+        }
+        s.finish()
+    }
+
+    fn segmented(
+        settings: EkfSettings,
+        samples: &[ImuSample<f64>],
+        aids: &[(usize, f64, Vector3<f64>)],
+        seg: usize,
+    ) -> Vec<Estimate<f64>> {
+        let mut out = alloc::vec![None; samples.len()];
+        let mut src: &[ImuSample<f64>] = samples;
+        smooth_segmented(settings, aids, &mut src, seg, |a, e| {
+            for (i, x) in e.iter().enumerate() {
+                assert!(out[a + i].is_none(), "sample {} emitted twice", a + i);
+                out[a + i] = Some(*x);
+            }
+            Ok(())
+        })
+        .unwrap();
+        out.into_iter().map(|e| e.expect("every sample")).collect()
+    }
+
+    #[test]
+    fn segmented_equals_in_memory_bit_for_bit() {
+        let (samples, aids) = segment_log();
+        // A fixed delay: one recorded pass in memory.
+        let mut fixed = EkfSettings::default();
+        fixed.mag_delay_s = 0.01;
+        let want = in_memory(fixed, &samples, &aids);
+        for seg in [2, 7, 256, 1000, 2999, 3000, 10_000] {
+            assert_eq!(
+                segmented(fixed, &samples, &aids, seg),
+                want,
+                "segment {seg}"
+            );
+        }
+        // The delay learnt online: the segmented smoother gets the first pass's delay (and the
+        // velocity fixes of the in-memory smoother's first pass are replayed before the
+        // samples they preceded).
+        let online = EkfSettings::default();
+        let want = in_memory(online, &samples, &aids);
+        let mut first = Ekf::<f64>::new(online);
+        let mut next = aids.iter().peekable();
+        for (k, x) in samples.iter().enumerate() {
+            while let Some((_, t, v)) = next.next_if(|a| a.0 <= k) {
+                first.aid_velocity(*t, *v);
+            }
+            first.update(x);
+        }
+        let mut learnt = online;
+        learnt.mag_delay_s = first.mag_delay_s();
+        assert!(learnt.mag_delay_s.is_finite());
+        assert_eq!(segmented(learnt, &samples, &aids, 500), want);
+        assert!(segmented(learnt, &[], &aids[..0], 500).is_empty());
+    }
 
     fn smoother_beats_filter<T: Real>() {
         let dt = 0.01;
