@@ -213,6 +213,10 @@ impl<T: Real> Smoothed<T> {
     }
 }
 
+/// A velocity fix for [`smooth_segmented`]: the index of the sample it precedes, its time
+/// (s) and the earth-frame velocity (m/s).
+pub type VelocityFix<T> = (usize, f64, Vector3<T>);
+
 /// Random access to the samples of a recorded log, for [`smooth_segmented`] (in the `orient`
 /// facade, a temporary file of fixed-size records).
 pub trait SampleSource<T: Real> {
@@ -251,7 +255,7 @@ pub trait SampleSource<T: Real> {
 /// first.
 pub fn smooth_segmented<T: Real, S: SampleSource<T>>(
     settings: EkfSettings,
-    aids: &[(usize, f64, Vector3<T>)],
+    aids: &[VelocityFix<T>],
     src: &mut S,
     segment: usize,
     mut emit: impl FnMut(usize, &[Estimate<T>]) -> Result<(), S::Error>,
@@ -280,7 +284,6 @@ pub fn smooth_segmented<T: Real, S: SampleSource<T>>(
             OrientationFilter::update(&mut ekf, x);
         }
     }
-    drop(ekf);
     // The backward pass, segment by segment from the last.
     let o = Output::new(&settings);
     let mut records: Vec<StepRecord<T>> = Vec::with_capacity(seg);
@@ -415,7 +418,7 @@ mod tests {
 
     /// A log with motion, a magnetic disturbance, a time gap (a new forward chain) and
     /// velocity fixes.
-    fn segment_log() -> (Vec<ImuSample<f64>>, Vec<(usize, f64, Vector3<f64>)>) {
+    fn segment_log() -> (Vec<ImuSample<f64>>, Vec<VelocityFix<f64>>) {
         let dt = 0.01;
         let mut sim = Sim::new(31, dt);
         let mut samples = Vec::new();
@@ -451,7 +454,7 @@ mod tests {
     fn in_memory(
         settings: EkfSettings,
         samples: &[ImuSample<f64>],
-        aids: &[(usize, f64, Vector3<f64>)],
+        aids: &[VelocityFix<f64>],
     ) -> Vec<Estimate<f64>> {
         let mut s = RtsSmoother::new(settings);
         let mut next = aids.iter().peekable();
@@ -467,7 +470,7 @@ mod tests {
     fn segmented(
         settings: EkfSettings,
         samples: &[ImuSample<f64>],
-        aids: &[(usize, f64, Vector3<f64>)],
+        aids: &[VelocityFix<f64>],
         seg: usize,
     ) -> Vec<Estimate<f64>> {
         let mut out = alloc::vec![None; samples.len()];
@@ -487,8 +490,10 @@ mod tests {
     fn segmented_equals_in_memory_bit_for_bit() {
         let (samples, aids) = segment_log();
         // A fixed delay: one recorded pass in memory.
-        let mut fixed = EkfSettings::default();
-        fixed.mag_delay_s = 0.01;
+        let fixed = EkfSettings {
+            mag_delay_s: 0.01,
+            ..Default::default()
+        };
         let want = in_memory(fixed, &samples, &aids);
         for seg in [2, 7, 256, 1000, 2999, 3000, 10_000] {
             assert_eq!(
