@@ -9,6 +9,7 @@ use crate::filters::FilterChoice;
 use crate::input::{InputSpec, correct_checked, gap_warnings, refuse_raw_units};
 use crate::score::{Score, UnitCheck};
 use crate::sink::{EstimateSink, EstimateVec};
+use crate::smooth_disk::{DiskSmoother, Meta, SPILL_SAMPLES};
 use crate::velocity::{velocity_fix, velocity_frame};
 use anyhow::{Result, bail};
 use orient_core::filter::{Estimate, OrientationFilter};
@@ -16,7 +17,7 @@ use orient_core::frame::EarthFrame;
 use orient_core::models::ImuModel;
 use orient_core::{ImuSample, UnitQuaternion, Vector3};
 use orient_filters::ekf::{Ekf, EkfSettings};
-use orient_filters::smoother::RtsSmoother;
+use orient_filters::smoother::{RtsSmoother, VelocityFix};
 use orient_io::log::LogReader;
 use std::path::{Path, PathBuf};
 
@@ -78,17 +79,13 @@ impl FuseOptions {
 enum Engine {
     Any(Box<dyn OrientationFilter<f64>>),
     Ekf(Box<Ekf<f64>>),
-    Smoother(Box<RtsSmoother<f64>>, Vec<Meta>),
+    /// The smoother in memory, the samples it holds (time, reference, movement flag and
+    /// calibrated sample, for the score and the sinks that write corrected rates) and the
+    /// velocity fixes; past [`Fuser::spill_after`] samples it moves to files.
+    Smoother(Box<RtsSmoother<f64>>, Vec<Meta>, Vec<VelocityFix<f64>>),
+    /// The smoother on temporary files, for logs longer than memory allows.
+    DiskSmoother(Box<DiskSmoother>),
 }
-
-/// Time, reference, movement flag and calibrated sample of a sample the smoother holds (the
-/// sample for sinks that write corrected rates and accelerations).
-type Meta = (
-    f64,
-    Option<UnitQuaternion<f64>>,
-    Option<bool>,
-    ImuSample<f64>,
-);
 
 /// The pipeline on a stream of samples (calibrated, in SI units): one [`Fuser::push`] per
 /// sample, [`Fuser::finish`] at the end.
@@ -116,6 +113,7 @@ pub struct Fuser {
     units: UnitCheck,
     score: Score,
     last: Option<Estimate<f64>>,
+    spill: usize,
 }
 
 /// What a run produced besides the estimates.
@@ -151,7 +149,7 @@ impl Fuser {
         let engine = if opts.filter != "ekf" {
             Engine::Any(filter)
         } else if opts.smooth {
-            Engine::Smoother(Box::new(RtsSmoother::new(settings)), Vec::new())
+            Engine::Smoother(Box::new(RtsSmoother::new(settings)), Vec::new(), Vec::new())
         } else {
             Engine::Ekf(Box::new(Ekf::new(settings)))
         };
@@ -165,7 +163,17 @@ impl Fuser {
             units: UnitCheck::default(),
             score: Score::default(),
             last: None,
+            spill: SPILL_SAMPLES,
         })
+    }
+
+    /// When smoothing, the number of samples held in memory before the smoother moves to
+    /// temporary files (bounded memory for logs of any length, the same estimates bit for
+    /// bit; default 2¹⁸). For tests of the file path.
+    #[doc(hidden)]
+    pub fn spill_after(mut self, samples: usize) -> Self {
+        self.spill = samples.max(1);
+        self
     }
 
     /// The options it was made with.
@@ -192,13 +200,28 @@ impl Fuser {
         self.units.add(sample);
         let v = velocity.filter(|_| self.takes_velocity());
         let e = match &mut self.engine {
-            Engine::Smoother(s, meta) => {
+            Engine::Smoother(s, meta, aids) => {
                 if let Some(v) = v {
                     s.aid_velocity(sample.t_s, v);
+                    aids.push((meta.len(), sample.t_s, v));
                     self.fixes += 1;
                 }
                 s.push(sample);
                 meta.push((sample.t_s, ref_q, movement, *sample));
+                if meta.len() >= self.spill {
+                    let held = std::mem::take(meta);
+                    let smoother = std::mem::replace(s, Box::new(RtsSmoother::new(self.settings)));
+                    let disk = DiskSmoother::spill(*smoother, &held, std::mem::take(aids))?;
+                    self.engine = Engine::DiskSmoother(Box::new(disk));
+                }
+                return Ok(());
+            }
+            Engine::DiskSmoother(d) => {
+                if let Some(v) = v {
+                    d.aid_velocity(sample.t_s, v);
+                    self.fixes += 1;
+                }
+                d.push(sample, ref_q, movement)?;
                 return Ok(());
             }
             Engine::Ekf(ekf) => {
@@ -229,9 +252,15 @@ impl Fuser {
             units,
             mut score,
             mut last,
+            spill: _,
         } = self;
         let delay_s = match engine {
-            Engine::Smoother(s, meta) => {
+            Engine::DiskSmoother(d) => {
+                let delay = d.mag_delay_s();
+                last = d.finish(sink, &mut score, ref_frame)?;
+                Some(delay)
+            }
+            Engine::Smoother(s, meta, _) => {
                 let d = s.mag_delay_s();
                 for (e, (t, r, m, x)) in s.finish().iter().zip(&meta) {
                     sink.write(*t, e, x)?;

@@ -32,6 +32,7 @@ pub mod fuse;
 pub mod input;
 pub mod score;
 pub mod sink;
+mod smooth_disk;
 pub mod velocity;
 
 pub use filters::{FILTERS, FilterChoice};
