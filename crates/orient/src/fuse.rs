@@ -18,7 +18,7 @@ use orient_core::models::ImuModel;
 use orient_core::{ImuSample, UnitQuaternion, Vector3};
 use orient_filters::ekf::{Ekf, EkfSettings};
 use orient_filters::smoother::{RtsSmoother, VelocityFix};
-use orient_io::log::LogReader;
+use orient_io::log::{LogReader, Record};
 use std::path::{Path, PathBuf};
 
 /// What to fuse with: the filter, the frames, and what to use of the input.
@@ -371,9 +371,17 @@ impl LogFuse {
 
     /// Reads every row, fuses it into `sink` (calling `tick` once per row) and reports; the
     /// sink is not finished. A log without data rows is an error.
-    pub fn run(
+    pub fn run(self, sink: &mut dyn EstimateSink, tick: &mut dyn FnMut()) -> Result<FuseReport> {
+        self.run_observed(sink, &mut |_| Ok(()), tick)
+    }
+
+    /// [`LogFuse::run`], with `observe` called on each record as read (before the
+    /// calibration) just before its sample is fused: a live view publishes the raw samples
+    /// and paces a replay there. An error from `observe` ends the run with that error.
+    pub fn run_observed(
         mut self,
         sink: &mut dyn EstimateSink,
+        observe: &mut dyn FnMut(&Record) -> Result<()>,
         tick: &mut dyn FnMut(),
     ) -> Result<FuseReport> {
         let frame = self.fuser.opts.frame;
@@ -393,6 +401,7 @@ impl LogFuse {
                 None => rec.sample,
             };
             let velocity = if smooth { velocity } else { fix(&rec)? };
+            observe(&rec)?;
             self.fuser
                 .push(&sample, velocity, rec.ref_q, rec.movement, sink)?;
             tick();

@@ -54,7 +54,24 @@ pub fn parent_frame(frame: EarthFrame) -> &'static str {
 
 /// The JSON schema of `foxglove.FrameTransform` (Foxglove schema documentation:
 /// timestamp, parent_frame_id, child_frame_id, translation, rotation).
-const FRAME_TRANSFORM_SCHEMA: &str = r#"{"title":"foxglove.FrameTransform","description":"A transform between two reference frames in 3D space","type":"object","properties":{"timestamp":{"type":"object","title":"time","properties":{"sec":{"type":"integer","minimum":0},"nsec":{"type":"integer","minimum":0,"maximum":999999999}}},"parent_frame_id":{"type":"string"},"child_frame_id":{"type":"string"},"translation":{"title":"foxglove.Vector3","type":"object","properties":{"x":{"type":"number"},"y":{"type":"number"},"z":{"type":"number"}}},"rotation":{"title":"foxglove.Quaternion","type":"object","properties":{"x":{"type":"number"},"y":{"type":"number"},"z":{"type":"number"},"w":{"type":"number"}}}}}"#;
+pub const FRAME_TRANSFORM_SCHEMA: &str = r#"{"title":"foxglove.FrameTransform","description":"A transform between two reference frames in 3D space","type":"object","properties":{"timestamp":{"type":"object","title":"time","properties":{"sec":{"type":"integer","minimum":0},"nsec":{"type":"integer","minimum":0,"maximum":999999999}}},"parent_frame_id":{"type":"string"},"child_frame_id":{"type":"string"},"translation":{"title":"foxglove.Vector3","type":"object","properties":{"x":{"type":"number"},"y":{"type":"number"},"z":{"type":"number"}}},"rotation":{"title":"foxglove.Quaternion","type":"object","properties":{"x":{"type":"number"},"y":{"type":"number"},"z":{"type":"number"},"w":{"type":"number"}}}}}"#;
+
+/// A `foxglove.FrameTransform` in JSON: `child` relative to `parent` at `stamp_ns` (a
+/// negative stamp is clamped to 0, the schema's times are unsigned), no translation, the
+/// rotation `xyzw` (x, y, z, w: the schema's order) written in full (shortest text that reads
+/// back to the same `f64`).
+pub fn frame_transform_json(stamp_ns: i64, parent: &str, child: &str, xyzw: [f64; 4]) -> String {
+    let sec = stamp_ns.div_euclid(1_000_000_000).max(0);
+    let nsec = if stamp_ns < 0 {
+        0
+    } else {
+        stamp_ns.rem_euclid(1_000_000_000)
+    };
+    format!(
+        r#"{{"timestamp":{{"sec":{sec},"nsec":{nsec}}},"parent_frame_id":"{parent}","child_frame_id":"{child}","translation":{{"x":0,"y":0,"z":0}},"rotation":{{"x":{:?},"y":{:?},"z":{:?},"w":{:?}}}}}"#,
+        xyzw[0], xyzw[1], xyzw[2], xyzw[3]
+    )
+}
 
 type Sink = mcap::Writer<NoSeek<BufWriter<AtomicFile>>>;
 
@@ -198,20 +215,7 @@ impl McapEstimateWriter {
             &message,
             &values,
         );
-        let sec = stamp_ns.div_euclid(1_000_000_000).max(0);
-        let nsec = if stamp_ns < 0 {
-            0
-        } else {
-            stamp_ns.rem_euclid(1_000_000_000)
-        };
-        let tf = format!(
-            r#"{{"timestamp":{{"sec":{sec},"nsec":{nsec}}},"parent_frame_id":"{}","child_frame_id":"{CHILD_FRAME}","translation":{{"x":0,"y":0,"z":0}},"rotation":{{"x":{:?},"y":{:?},"z":{:?},"w":{:?}}}}}"#,
-            parent_frame(self.frame),
-            xyzw[0],
-            xyzw[1],
-            xyzw[2],
-            xyzw[3]
-        );
+        let tf = frame_transform_json(stamp_ns, parent_frame(self.frame), CHILD_FRAME, xyzw);
         let seq = self.seq;
         self.seq = self.seq.wrapping_add(1);
         for (ch, data) in [
