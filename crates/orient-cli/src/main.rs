@@ -42,6 +42,9 @@ enum Command {
     /// Fuse gyro, accelerometer and magnetometer into orientation (one attitude per row).
     #[command(long_about = cmd::fuse::LONG_ABOUT)]
     Fuse(cmd::fuse::Args),
+    /// Replay a log live to Foxglove (fused as `orient fuse` does, at the pace of its time stamps).
+    #[command(long_about = cmd::replay::LONG_ABOUT)]
+    Replay(cmd::replay::Args),
     /// Benchmarks: score filters on BROAD-format trials with ground truth.
     #[command(subcommand)]
     Bench(cmd::bench::Bench),
@@ -69,6 +72,7 @@ fn main() -> ExitCode {
         Command::Simulate(a) => cmd::simulate::run(a),
         Command::Calibrate(c) => cmd::calibrate::run(c),
         Command::Fuse(a) => cmd::fuse::run(a),
+        Command::Replay(a) => cmd::replay::run(a),
         Command::Bench(b) => cmd::bench::run(b),
         Command::Device(d) => cmd::device::run(d),
     };

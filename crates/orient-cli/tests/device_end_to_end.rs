@@ -10,6 +10,8 @@ use std::time::{Duration, Instant};
 
 const BIN: &str = env!("CARGO_BIN_EXE_orient");
 
+mod live_support;
+
 /// A running emulator; killed when dropped.
 struct Emulator {
     child: Child,
@@ -84,28 +86,7 @@ impl Drop for Emulator {
 
 /// Runs `orient ARGS` with stdin closed, killing it after `timeout`.
 fn orient(args: &[&str], timeout: Duration) -> Output {
-    let mut child = Command::new(BIN)
-        .args(args)
-        .stdin(Stdio::null())
-        .stdout(Stdio::piped())
-        .stderr(Stdio::piped())
-        .spawn()
-        .expect("spawn orient");
-    let end = Instant::now() + timeout;
-    loop {
-        if child.try_wait().expect("wait").is_some() {
-            return child.wait_with_output().expect("output");
-        }
-        if Instant::now() > end {
-            let _ = child.kill();
-            let out = child.wait_with_output().expect("output");
-            panic!(
-                "orient {args:?} did not finish within {timeout:?}; stderr: {}",
-                String::from_utf8_lossy(&out.stderr)
-            );
-        }
-        std::thread::sleep(Duration::from_millis(10));
-    }
+    live_support::run(args, timeout)
 }
 
 fn ok(out: &Output) -> String {
@@ -718,4 +699,66 @@ fn emulate_a_recorded_log() {
         matched >= 250,
         "only {matched} rows matched the log's time stamps"
     );
+}
+
+/// `device read --fuse ekf --foxglove 127.0.0.1:0`: a viewer of the test suite connects while
+/// the device streams, and every transform it receives is the `fuse_q*` of the logged row
+/// with its time stamp; the samples carry the device's units in their field names.
+#[test]
+fn read_with_foxglove_publishes_what_it_logs() {
+    use orient_live::viewer::{Viewer, rotation_wxyz};
+    let emu = Emulator::start(&["--scenario", "rotations"]);
+    let dir = tmp();
+    let log = dir.path().join("live.csv");
+    let mut child = live_support::Guard::spawn(&[
+        "device",
+        "read",
+        "--port",
+        &emu.path,
+        "--duration",
+        "3",
+        "--fuse",
+        "ekf",
+        "--foxglove",
+        "127.0.0.1:0",
+        "-o",
+        log.to_str().unwrap(),
+    ]);
+    let (addr, _stderr) = child.listening(Duration::from_secs(30));
+    let mut viewer = Viewer::connect(addr, Duration::from_secs(30)).expect("connect");
+    viewer.subscribe_all().unwrap();
+    let got = viewer.collect(Duration::from_secs(60)).expect("the stream");
+    let text = ok(&child.wait(Duration::from_secs(30)));
+    assert!(text.contains("1 viewer(s)"), "{text}");
+    let (header, rows) = read_csv(&log);
+    let (t, qw) = (col(&header, "t_s"), col(&header, "fuse_qw"));
+    let by_time: std::collections::HashMap<u64, [f64; 4]> = rows
+        .iter()
+        .map(|r| {
+            let ns = (num(&r[t]).unwrap() * 1e9).round() as u64;
+            (ns, [0, 1, 2, 3].map(|k| num(&r[qw + k]).unwrap()))
+        })
+        .collect();
+    let tf = viewer.channel("/orient/transform").unwrap();
+    let transforms: Vec<_> = got.iter().filter(|r| r.subscription == tf).collect();
+    assert!(
+        transforms.len() * 2 >= rows.len() && transforms.len() <= rows.len(),
+        "{} transforms for {} rows",
+        transforms.len(),
+        rows.len()
+    );
+    for r in &transforms {
+        let q = live_support::canonical(rotation_wxyz(&r.payload).unwrap());
+        assert_eq!(Some(&q), by_time.get(&r.log_time_ns), "{}", r.payload);
+    }
+    let raw = viewer.channel("/imu/raw").unwrap();
+    let samples: Vec<serde_json::Value> = got
+        .iter()
+        .filter(|r| r.subscription == raw)
+        .map(|r| serde_json::from_str(&r.payload).unwrap())
+        .collect();
+    assert!(samples.len() * 2 >= rows.len(), "{} samples", samples.len());
+    assert!(samples.iter().all(|v| v["gyr_x_rad_s"].is_number()));
+    assert!(samples.iter().any(|v| v["mag_x_norm"].is_number()));
+    emu.finish();
 }

@@ -1,7 +1,61 @@
 //! Options shared by several subcommands: how to read an input log.
 
-use anyhow::Result;
+use anyhow::{Context, Result};
+use orient::{EarthFrame, FILTERS, FuseOptions};
 use orient_io::log::ReadOptions;
+use std::path::PathBuf;
+
+/// The filter and what it takes from the log, as `orient fuse` and `orient replay` read them.
+#[derive(clap::Args, Clone, Debug)]
+pub struct FuseFlags {
+    /// The filter.
+    #[arg(long, default_value = "ekf", value_parser = clap::builder::PossibleValuesParser::new(FILTERS))]
+    pub filter: String,
+    /// Earth frame of the output attitude.
+    #[arg(long, default_value = "ned", value_parser = ["ned", "enu", "nwu"])]
+    pub frame: String,
+    /// Earth frame of the log's reference quaternions (default: the output frame).
+    #[arg(long, value_parser = ["ned", "enu", "nwu"])]
+    pub ref_frame: Option<String>,
+    /// Apply this calibration file to the raw log first.
+    #[arg(long, value_name = "FILE")]
+    pub cal: Option<PathBuf>,
+    /// Ignore the magnetometer (6D: heading from the gyro only).
+    #[arg(long)]
+    pub no_mag: bool,
+    /// Ignore velocity columns (vel_n_m_s, vel_e_m_s, vel_d_m_s or the ENU/NWU set) that
+    /// would otherwise aid the EKF against sustained accelerations.
+    #[arg(long)]
+    pub no_aid: bool,
+    /// EKF setting override FIELD=VALUE (repeatable); see the EKF settings documentation.
+    #[arg(long = "set", value_name = "FIELD=VALUE")]
+    pub set: Vec<String>,
+}
+
+impl FuseFlags {
+    /// The pipeline's options these flags (and `smooth`) describe.
+    pub fn options(&self, smooth: bool) -> Result<FuseOptions> {
+        let frame = parse_frame(&self.frame)?;
+        let ref_frame = match &self.ref_frame {
+            Some(f) => parse_frame(f)?,
+            None => frame,
+        };
+        Ok(FuseOptions {
+            filter: self.filter.clone(),
+            frame,
+            ref_frame: Some(ref_frame),
+            use_mag: !self.no_mag,
+            aid: !self.no_aid,
+            smooth,
+            settings: self.set.clone(),
+        })
+    }
+}
+
+/// `ned`, `enu` or `nwu`.
+pub fn parse_frame(s: &str) -> Result<EarthFrame> {
+    EarthFrame::parse(s).with_context(|| format!("unknown frame `{s}` (ned, enu, nwu)"))
+}
 
 /// How to read an input log.
 #[derive(clap::Args, Clone, Debug, Default)]

@@ -9,6 +9,7 @@
 
 use crate::progress;
 use anyhow::{Context, Result, anyhow, bail};
+use orient::sink::EstimateSink;
 use orient::{FILTERS, FilterChoice};
 use orient_calib::mag::{Um7BiasOrder, Um7ExportOptions, um7_listing, um7_registers};
 use orient_core::UnitQuaternion;
@@ -27,6 +28,9 @@ use orient_io::log::{
     AccUnit, GyrUnit, LogReader, LogUnits, LogWriter, MagUnit as LogMagUnit, ReadOptions,
     WriteOptions,
 };
+use orient_live::channels::RawUnits;
+use orient_live::server::{DEFAULT_ADDR, Overflow, parse_addr};
+use orient_live::{Live, LiveOptions};
 use orient_protocol::devices::um7::{self, BroadcastRates, health_rate_hz};
 use orient_protocol::{Device as ProtocolDevice, Gp9, Um6, Um7, Um7Command};
 use std::io::{BufRead, IsTerminal, Read, Write};
@@ -237,6 +241,8 @@ struct RowSink {
     received: u64,
     frame: EarthFrame,
     filter: Option<Box<dyn OrientationFilter<f64>>>,
+    /// The live view (`--foxglove`): every sample, and the filter's estimates.
+    live: Option<Live>,
     rows: u64,
     rows_with_attitude: u64,
     last_t: Option<f64>,
@@ -254,6 +260,7 @@ impl RowSink {
         cfg: &SampleConfig,
         frame: EarthFrame,
         filter: Option<Box<dyn OrientationFilter<f64>>>,
+        live: Option<Live>,
     ) -> Result<Self> {
         let mut extra: Vec<&str> = DEVICE_ATTITUDE_COLUMNS.to_vec();
         if filter.is_some() {
@@ -272,6 +279,7 @@ impl RowSink {
             received: 0,
             frame,
             filter,
+            live,
             rows: 0,
             rows_with_attitude: 0,
             last_t: None,
@@ -321,8 +329,14 @@ impl RowSink {
             self.rows_with_attitude += 1;
         }
         self.extra.extend(dev);
+        if let Some(live) = &self.live {
+            live.publish_sample(s);
+        }
         if let Some(f) = self.filter.as_mut() {
             let e = f.update(s);
+            if let Some(live) = self.live.as_mut() {
+                EstimateSink::write(live, s.t_s, &e, s)?;
+            }
             self.extra.extend(estimate_values(&e.q));
             if let Some(q) = device_quaternion(r.attitude.as_ref()) {
                 let q = self.frame.convert(EarthFrame::Ned, &q);
@@ -343,6 +357,7 @@ impl RowSink {
             self.write_row(&held)?;
         }
         let path = self.out.path().to_path_buf();
+        let live = self.live.take().map(|l| (l.url(), l.close()));
         self.out.finish()?;
         say!(
             "{what} -> {}: {} rows ({} with the device's attitude, frame {})",
@@ -351,6 +366,14 @@ impl RowSink {
             self.rows_with_attitude,
             self.frame
         );
+        if let Some((url, st)) = live {
+            say!(
+                "foxglove ({url}): {} viewer(s), {} messages sent, {} dropped (a viewer too slow for the stream)",
+                st.clients,
+                st.frames,
+                st.dropped
+            );
+        }
         if self.non_monotonic > 0 {
             eprintln!(
                 "warning: the device time stamp did not increase on {} row(s)",
@@ -473,7 +496,7 @@ fn decode(a: DecodeArgs) -> Result<()> {
             a.output.display()
         );
     }
-    let mut sink = RowSink::create(&a.output, &cfg, frame, None)?;
+    let mut sink = RowSink::create(&a.output, &cfg, frame, None, None)?;
     for r in &dec.records {
         sink.push(r)?;
     }
@@ -537,6 +560,12 @@ Stops after --duration, --packets or --samples, when the port closes, or when st
 written and the summary says how the recording ended (a port that closes or is unplugged, \
 reported by Linux as EIO, ends it too). A second Ctrl-C abandons the output file.
 
+--foxglove [ADDR] also serves the stream live to Foxglove (the Foxglove WebSocket protocol on \
+127.0.0.1:8765, or the loopback ADDR): each sample on /imu/raw (as the device sent it), the \
+magnetometer samples so far on /imu/mag_points (the calibration coverage) and, with --fuse, the \
+filter's attitude on /orient/transform and /orient/attitude (see `orient replay --help`). A \
+viewer that cannot keep up loses messages, never the recording.
+
 Note: the UM7's processed magnetometer is unit-norm (mag_*_norm); --mag-field-ut writes µT.";
 
 /// Arguments of `orient device read`.
@@ -577,6 +606,10 @@ pub struct ReadArgs {
     /// Local field strength, µT: write the magnetometer in µT instead of unit-norm.
     #[arg(long, value_name = "UT")]
     pub mag_field_ut: Option<f64>,
+    /// Also serve the stream live to Foxglove on ADDR (loopback only; without ADDR
+    /// 127.0.0.1:8765): the samples, the magnetometer cloud and, with --fuse, the attitude.
+    #[arg(long, value_name = "ADDR", num_args = 0..=1, default_missing_value = DEFAULT_ADDR)]
+    pub foxglove: Option<String>,
     /// Fail when no packet arrives for this long, s.
     #[arg(long, default_value_t = 5.0, value_name = "S")]
     pub idle_timeout: f64,
@@ -625,7 +658,26 @@ fn read(a: ReadArgs) -> Result<()> {
         idle,
     };
     super::paths::check(&[], &[Some(("output", &a.output))])?;
-    let mut sink = RowSink::create(&a.output, &cfg, frame, filter)?;
+    let live = match &a.foxglove {
+        Some(addr) => {
+            let opts = LiveOptions {
+                frame,
+                units: RawUnits::of_log(&log_units(&cfg)),
+                overflow: Overflow::Drop,
+                name: format!("orient device read {}", a.port.port),
+                ..LiveOptions::default()
+            };
+            let addr = parse_addr(addr).context("--foxglove")?;
+            let live = Live::start(addr, opts, Arc::new(|n: &str| eprintln!("foxglove: {n}")))?;
+            eprintln!(
+                "listening on {} (Foxglove: Open connection → Foxglove WebSocket → this URL)",
+                live.url()
+            );
+            Some(live)
+        }
+        None => None,
+    };
+    let mut sink = RowSink::create(&a.output, &cfg, frame, filter, live)?;
     // Ctrl-C and SIGTERM end the recording like Enter: the rows so far are kept.
     crate::signals::stop_gracefully();
     let (summary, stop) = match device {

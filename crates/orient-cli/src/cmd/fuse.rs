@@ -1,10 +1,10 @@
 //! `orient fuse`: a log in, one attitude per row out.
 
-use super::common::InputOpts;
+use super::common::{FuseFlags, InputOpts};
 use crate::progress;
-use anyhow::{Context, Result};
+use anyhow::Result;
 use orient::sink::EstimateSink;
-use orient::{EarthFrame, Estimate, Euler, FILTERS, FuseOptions, Fuser, LogFuse, Score};
+use orient::{EarthFrame, Estimate, Euler, Fuser, LogFuse, Score};
 use std::path::{Path, PathBuf};
 use std::time::Instant;
 
@@ -49,31 +49,11 @@ pub struct Args {
     /// covariance, the flags as diagnostics, a foxglove.FrameTransform), written atomically.
     #[arg(short, long, value_name = "FILE")]
     pub output: PathBuf,
-    /// The filter.
-    #[arg(long, default_value = "ekf", value_parser = clap::builder::PossibleValuesParser::new(FILTERS))]
-    pub filter: String,
-    /// Earth frame of the output attitude.
-    #[arg(long, default_value = "ned", value_parser = ["ned", "enu", "nwu"])]
-    pub frame: String,
-    /// Earth frame of the log's reference quaternions (default: the output frame).
-    #[arg(long, value_parser = ["ned", "enu", "nwu"])]
-    pub ref_frame: Option<String>,
-    /// Apply this calibration file to the raw log first.
-    #[arg(long, value_name = "FILE")]
-    pub cal: Option<PathBuf>,
+    #[command(flatten)]
+    pub fuse: FuseFlags,
     /// Smooth offline (forward EKF + Rauch–Tung–Striebel backward pass; uses future samples).
     #[arg(long)]
     pub smooth: bool,
-    /// Ignore the magnetometer (6D: heading from the gyro only).
-    #[arg(long)]
-    pub no_mag: bool,
-    /// Ignore velocity columns (vel_n_m_s, vel_e_m_s, vel_d_m_s or the ENU/NWU set) that
-    /// would otherwise aid the EKF against sustained accelerations.
-    #[arg(long)]
-    pub no_aid: bool,
-    /// EKF setting override FIELD=VALUE (repeatable); see the EKF settings documentation.
-    #[arg(long = "set", value_name = "FIELD=VALUE")]
-    pub set: Vec<String>,
     #[command(flatten)]
     pub input_opts: InputOpts,
 }
@@ -141,36 +121,20 @@ pub fn print_score(score: &Score, last: Option<&Estimate<f64>>, seconds: f64) {
     }
 }
 
-fn parse_frame(s: &str) -> Result<EarthFrame> {
-    EarthFrame::parse(s).with_context(|| format!("unknown frame `{s}` (ned, enu, nwu)"))
-}
-
 /// Runs `orient fuse`.
 pub fn run(a: Args) -> Result<()> {
-    let frame = parse_frame(&a.frame)?;
-    let ref_frame = match &a.ref_frame {
-        Some(f) => parse_frame(f)?,
-        None => frame,
-    };
-    let opts = FuseOptions {
-        filter: a.filter.clone(),
-        frame,
-        ref_frame: Some(ref_frame),
-        use_mag: !a.no_mag,
-        aid: !a.no_aid,
-        smooth: a.smooth,
-        settings: a.set.clone(),
-    };
+    let opts = a.fuse.options(a.smooth)?;
+    let frame = opts.frame;
     let fuser = Fuser::new(&opts)?;
     super::paths::check(
         &[
             Some(("input log", &a.input)),
-            a.cal.as_deref().map(|c| ("calibration", c)),
+            a.fuse.cal.as_deref().map(|c| ("calibration", c)),
         ],
         &[Some(("output", &a.output))],
     )?;
     let spec = a.input_opts.spec();
-    let job = LogFuse::open(&a.input, &spec, a.cal.as_deref(), fuser)?;
+    let job = LogFuse::open(&a.input, &spec, a.fuse.cal.as_deref(), fuser)?;
     for n in job.notes() {
         eprintln!("note: {n}");
     }
@@ -203,7 +167,7 @@ pub fn run(a: Args) -> Result<()> {
         "{} -> {} ({}{}, frame {frame})",
         a.input.display(),
         a.output.display(),
-        a.filter,
+        a.fuse.filter,
         if a.smooth { ", smoothed" } else { "" }
     );
     print_score(

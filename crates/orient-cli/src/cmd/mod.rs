@@ -8,4 +8,5 @@ pub mod demo;
 pub mod device;
 pub mod fuse;
 pub mod paths;
+pub mod replay;
 pub mod simulate;
