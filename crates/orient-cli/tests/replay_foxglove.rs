@@ -189,3 +189,52 @@ fn replay_refuses_bad_input_with_a_clear_error() {
     assert!(e.contains("no viewer subscribed"), "{e}");
     assert!(start.elapsed() < Duration::from_secs(30));
 }
+
+#[test]
+fn replay_keeps_the_pace_of_the_time_stamps_and_stops_on_sigint() {
+    // 60 s of log at 30× real time: about 2 s from the first message to the last.
+    let mut child = Guard::spawn(&[
+        "replay",
+        fuse_support::EXCERPT,
+        "--foxglove",
+        "127.0.0.1:0",
+        "--speed",
+        "30",
+    ]);
+    let (addr, _) = child.listening(T);
+    let mut viewer = Viewer::connect(addr, T).unwrap();
+    let tf = viewer.channel("/orient/transform").unwrap();
+    viewer.subscribe(&[(1, tf)]).unwrap();
+    let start = Instant::now();
+    let got = viewer.collect(T).unwrap();
+    let took = start.elapsed().as_secs_f64();
+    let span_s = (got.last().unwrap().log_time_ns - got[0].log_time_ns) as f64 * 1e-9;
+    assert!(span_s > 59.0, "{span_s} s of log");
+    assert!(
+        took > 0.9 * span_s / 30.0 && took < span_s / 30.0 + 10.0,
+        "{span_s} s of log at 30× took {took} s"
+    );
+    fuse_support::ok(&child.wait(T));
+
+    // In real time, Ctrl-C after half a second ends the replay cleanly.
+    let mut child = Guard::spawn(&["replay", fuse_support::EXCERPT, "--foxglove", "127.0.0.1:0"]);
+    let (addr, _) = child.listening(T);
+    let mut viewer = Viewer::connect(addr, T).unwrap();
+    viewer.subscribe(&[(1, tf)]).unwrap();
+    let reader = std::thread::spawn(move || viewer.collect(T).unwrap());
+    std::thread::sleep(Duration::from_millis(500));
+    let kill = std::process::Command::new("kill")
+        .args(["-INT", &child.id().to_string()])
+        .status()
+        .unwrap();
+    assert!(kill.success());
+    let got = reader.join().unwrap();
+    let out = fuse_support::ok(&child.wait(T));
+    assert!(out.contains("stopped by SIGINT"), "{out}");
+    // Half a second of a 285 Hz log, give or take the start-up.
+    assert!(
+        !got.is_empty() && got.len() < 2000,
+        "{} messages",
+        got.len()
+    );
+}

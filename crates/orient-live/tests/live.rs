@@ -284,3 +284,32 @@ fn a_stalled_viewer_is_disconnected_and_the_others_get_everything() {
     assert!(publish_s < 20.0, "publishing took {publish_s} s");
     drop(stalled);
 }
+
+#[test]
+fn unsubscribe_stops_a_channel_and_keeps_the_others() {
+    let live = start(quiet());
+    let mut v = Viewer::connect(live.local_addr(), T).unwrap();
+    v.subscribe(&[(9, channels::RAW), (10, channels::TRANSFORM)])
+        .unwrap();
+    wait_until("the subscriptions", || {
+        live.server().has_subscribers(channels::RAW)
+            && live.server().has_subscribers(channels::TRANSFORM)
+    });
+    v.send_text(r#"{"op":"unsubscribe","subscriptionIds":[9]}"#)
+        .unwrap();
+    wait_until("the unsubscription", || {
+        !live.server().has_subscribers(channels::RAW)
+    });
+    let xs = samples(50);
+    let mut fuser = Fuser::new(&FuseOptions::default()).unwrap();
+    let mut sink = live.clone();
+    for s in &xs {
+        live.publish_sample(s);
+        fuser.push(s, None, None, None, &mut sink).unwrap();
+    }
+    let t = std::thread::spawn(move || v.collect(T).unwrap());
+    live.close();
+    let got = t.join().unwrap();
+    assert_eq!(got.len(), xs.len());
+    assert!(got.iter().all(|r| r.subscription == 10));
+}

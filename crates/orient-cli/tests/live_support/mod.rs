@@ -35,6 +35,11 @@ impl Guard {
         Self(Some(child))
     }
 
+    /// The child's process id.
+    pub fn id(&self) -> u32 {
+        self.0.as_ref().expect("a child").id()
+    }
+
     /// Reads stderr (in a thread) up to the `listening on ws://ADDR` line, for at most
     /// `timeout`: the address, and the later stderr lines.
     pub fn listening(&mut self, timeout: Duration) -> (SocketAddr, mpsc::Receiver<String>) {
