@@ -278,10 +278,16 @@ impl Server {
 
     /// True when some client subscribes to `channel`.
     pub fn has_subscribers(&self, channel: u32) -> bool {
+        self.subscribers(channel) > 0
+    }
+
+    /// How many clients subscribe to `channel`.
+    pub fn subscribers(&self, channel: u32) -> usize {
         self.shared
             .clients()
             .iter()
-            .any(|c| c.subs.contains_key(&channel))
+            .filter(|c| c.subs.contains_key(&channel))
+            .count()
     }
 
     /// True when some client subscribes to any channel.

@@ -107,9 +107,8 @@ fn viewers_get_the_advertised_channels_and_exactly_what_they_subscribed() {
     .unwrap();
     b.subscribe(&[(7, tf)]).unwrap();
     wait_until("the subscriptions", || {
-        live.server().has_subscribers(mf) && live.server().stats().clients == 2
+        live.server().has_subscribers(mf) && live.server().subscribers(tf) == 2
     });
-    std::thread::sleep(Duration::from_millis(50)); // b's subscribe too
 
     let xs = samples(300);
     let opts = FuseOptions::default();
@@ -223,10 +222,9 @@ fn misbehaving_clients_lose_their_own_connection_only() {
     rude.ws_mut().get_mut().write_all(&[0x83, 0x00]).unwrap();
     let mut gone = Viewer::connect(addr, T).unwrap();
     gone.subscribe(&[(5, tf)]).unwrap();
-    wait_until("three clients and a subscription", || {
-        live.server().stats().clients == 3 && live.server().has_subscribers(tf)
+    wait_until("three clients and two subscriptions", || {
+        live.server().stats().clients == 3 && live.server().subscribers(tf) == 2
     });
-    std::thread::sleep(Duration::from_millis(50));
     drop(gone);
 
     let xs = samples(200);
@@ -267,8 +265,9 @@ fn a_stalled_viewer_is_disconnected_and_the_others_get_everything() {
     let mut stalled = Viewer::connect(addr, T).unwrap();
     reader.subscribe(&[(1, channels::RAW)]).unwrap();
     stalled.subscribe(&[(1, channels::RAW)]).unwrap();
-    wait_until("two clients", || server.stats().clients == 2);
-    std::thread::sleep(Duration::from_millis(100));
+    wait_until("two subscriptions", || {
+        server.subscribers(channels::RAW) == 2
+    });
     let tr = std::thread::spawn(move || reader.collect(T).unwrap());
     // 600 messages of 100 kB: far more than the stalled client's socket buffers hold.
     let payload = format!("{{\"pad\":\"{}\"}}", "x".repeat(100_000));

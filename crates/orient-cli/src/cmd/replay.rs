@@ -144,11 +144,13 @@ pub fn run(a: Args) -> Result<()> {
         live_opts,
         Arc::new(|note: &str| eprintln!("foxglove: {note}")),
     )?;
+    // Ctrl-C from now on ends the replay cleanly (before the address is out, so a viewer
+    // that reacts to it at once finds it so).
+    crate::signals::stop_gracefully();
     eprintln!(
         "listening on {} (Foxglove: Open connection → Foxglove WebSocket → this URL)",
         live.url()
     );
-    crate::signals::stop_gracefully();
     if wait != Some(Duration::ZERO) {
         eprintln!("waiting for a viewer to subscribe…");
         let stop = || crate::signals::stop_requested().is_some();
