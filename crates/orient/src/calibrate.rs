@@ -1,7 +1,54 @@
-//! Calibration sessions as the command line runs them, with the quality report it prints.
+//! Calibration sessions as the command line runs them, with the quality report it prints:
+//! `orient calibrate mag` is [`calibrate_mag`], `imu` is [`calibrate_imu`], `allan` is
+//! [`allan`], `timing` is [`mag_delay`]. The command line and the Python package call these,
+//! so both print and return the same.
+//!
+//! ```
+//! use orient::calibrate::{MagOptions, MagRecording, calibrate_mag};
+//! use orient::Vector3;
+//! // Readings on a sphere of radius 40 µT around (10, −5, 3) µT, over all directions.
+//! let mag: Vec<Vector3<f64>> = (0..400)
+//!     .map(|i| {
+//!         let z = 1.0 - 2.0 * (i as f64 + 0.5) / 400.0;
+//!         let (r, phi) = ((1.0 - z * z).sqrt(), 2.399963 * i as f64);
+//!         Vector3::new(10.0, -5.0, 3.0) + 40.0 * Vector3::new(r * phi.cos(), r * phi.sin(), z)
+//!     })
+//!     .collect();
+//! let rec = MagRecording::from_arrays("sphere", &mag, Default::default(), None, None, None)?;
+//! let cal = calibrate_mag(&rec, &MagOptions::default())?;
+//! assert!((cal.fit.hard_iron - Vector3::new(10.0, -5.0, 3.0)).norm() < 1e-6);
+//! assert!(cal.report[0].starts_with("magnetometer calibration"));
+//! // Turned about one axis only: refused, saying what to record.
+//! let flat: Vec<Vector3<f64>> = mag.iter().map(|m| Vector3::new(m.x, m.y, 3.0)).collect();
+//! let rec = MagRecording::from_arrays("flat", &flat, Default::default(), None, None, None)?;
+//! let e = calibrate_mag(&rec, &MagOptions::default()).unwrap_err();
+//! assert!(orient::error_text(&e).contains("upside down"));
+//! # Ok::<(), anyhow::Error>(())
+//! ```
+
+mod magnetometer;
+mod multipos;
+mod noise;
+mod recording;
+
+pub use magnetometer::{MagCalibration, MagOptions, MagRecording, calibrate_mag, parse_fit_kind};
+pub use multipos::{ImuCalibration, ImuOptions, ImuStages, calibrate_imu};
+pub use noise::{AllanAxis, AllanOptions, AllanResult, AllanSensor, allan, allan_with_progress};
+pub use recording::{
+    Needs, Recording, StaticOptions, fmt_matrix, fmt_num, fmt_vec, moved_at, report_lines,
+    value_unit,
+};
 
 use orient_calib::timing::{DelayConfig, DelayEstimate, estimate_mag_delay};
 use orient_core::Vector3;
+use orient_io::calfile::{CalFile, Metadata};
+
+/// Sets the file's creation time to now and its method.
+fn stamp(cal: &mut CalFile, method: String) {
+    let created = Metadata::now(method);
+    cal.metadata.created = created.created;
+    cal.metadata.method = created.method;
+}
 
 /// The mean sampling rate of time stamps, Hz (NaN for fewer than two).
 pub fn mean_rate_hz(t_s: &[f64]) -> f64 {

@@ -39,16 +39,6 @@ impl InputOpts {
         }
     }
 
-    /// Opens `input` with the reader options `ro` (built from these flags), see
-    /// [`orient::InputSpec::open_log`].
-    pub fn open_log(
-        &self,
-        input: &std::path::Path,
-        ro: &ReadOptions,
-    ) -> Result<orient_io::log::LogReader> {
-        self.spec().open_log(input, ro)
-    }
-
     /// The reader options these flags describe.
     pub fn read_options(&self) -> Result<ReadOptions> {
         self.spec().read_options()

@@ -110,7 +110,7 @@ pub fn run(a: Args) -> Result<()> {
         "--gravity must be positive m/s², not {}",
         a.gravity
     );
-    let rec = Recording::read(
+    let rec = super::recording::read(
         &a.input,
         &a.input_opts,
         Needs {

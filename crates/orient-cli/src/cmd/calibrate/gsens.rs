@@ -2,7 +2,7 @@
 //! static poses.
 
 use super::output::CalOutput;
-use super::recording::{Needs, Recording, StaticOpts, fmt_matrix, fmt_vec, print_report};
+use super::recording::{Needs, StaticOpts, fmt_matrix, fmt_vec, print_report};
 use crate::cmd::common::InputOpts;
 use anyhow::{Context, Result, bail};
 use orient_calib::gyro::fit_g_sensitivity;
@@ -43,7 +43,7 @@ pub struct Args {
 pub fn run(a: Args) -> Result<()> {
     a.out
         .check(&[Some(("input log", a.input.as_path()))], &[])?;
-    let rec = Recording::read(
+    let rec = super::recording::read(
         &a.input,
         &a.input_opts,
         Needs {

@@ -2,15 +2,12 @@
 
 use super::output::CalOutput;
 use crate::cmd::common::InputOpts;
-use anyhow::{Context, Result, bail};
-use orient_calib::mag::{
-    self, AlignOptions, FieldStrength, FitKind, MagFitOptions, Um7ExportOptions,
-};
+use crate::progress;
+use anyhow::Result;
+use orient::calibrate::{MagOptions, MagRecording, calibrate_mag, parse_fit_kind};
+use orient_calib::mag::{self, Um7ExportOptions};
 use orient_core::Vector3;
-use orient_core::models::{ImuModel, IntrinsicModel};
-use orient_io::calfile::CalFile;
 use orient_io::log::units::ColumnUnit;
-use orient_io::log::{LogUnits, MagUnit};
 use std::path::PathBuf;
 
 /// The long help of the subcommand (set on the subcommand, where the short help is too).
@@ -63,42 +60,7 @@ pub struct Args {
     pub um7: bool,
 }
 
-/// Rows where the sensor is still: the accelerometer within 2 % of g of its values 0.1 s
-/// before and after, and (with a gyro) the rate below 3 °/s.
-fn still_rows(
-    t: &[f64],
-    acc: &[orient_core::Vector3<f64>],
-    gyr: Option<&[orient_core::Vector3<f64>]>,
-) -> Vec<bool> {
-    let n = t.len();
-    let tol = 0.02 * orient_core::STANDARD_GRAVITY;
-    let (mut lo, mut hi) = (0usize, 0usize);
-    (0..n)
-        .map(|i| {
-            while lo < i && t[i] - t[lo] > 0.1 {
-                lo += 1;
-            }
-            while hi + 1 < n && t[hi + 1] - t[i] <= 0.1 {
-                hi += 1;
-            }
-            let steady = (acc[i] - acc[lo]).norm() < tol && (acc[i] - acc[hi]).norm() < tol;
-            let slow = gyr.is_none_or(|g| g[i].norm() < 3f64.to_radians());
-            steady && slow && i > 0 && i + 1 < n
-        })
-        .collect()
-}
-
-fn kind(s: &str) -> Result<FitKind> {
-    Ok(match s {
-        "auto" => FitKind::Auto,
-        "offset" => FitKind::OffsetOnly,
-        "diagonal" => FitKind::Diagonal,
-        "full" => FitKind::FullSymmetric,
-        _ => bail!("--kind must be auto, offset, diagonal or full, not `{s}`"),
-    })
-}
-
-/// Runs `orient calibrate mag`.
+/// Runs `orient calibrate mag` ([`orient::calibrate::calibrate_mag`]).
 pub fn run(a: Args) -> Result<()> {
     super::recording::check_plot_paths([&a.plot, &a.coverage_plot])?;
     a.out.check(
@@ -108,114 +70,37 @@ pub fn run(a: Args) -> Result<()> {
             a.coverage_plot.as_deref().map(|p| ("--coverage-plot", p)),
         ],
     )?;
-    let mut ro = a.input_opts.read_options()?;
-    if !a.align {
-        ro = ro.sensors_optional();
-    }
-    let mut reader = a.input_opts.open_log(&a.input, &ro)?;
-    let raw_unit = reader.units().mag;
-    if reader.columns().mag.is_none() {
-        bail!(
-            "{}: no magnetometer columns (mag_x, mag_y, mag_z); map them with --columns",
-            a.input.display()
-        );
-    }
-    let mut mags = Vec::new();
-    let mut accs = Vec::new();
-    // For the alignment: the accelerometer of every row (to judge stillness) and, per
-    // magnetometer sample, its row.
-    let has_gyr = reader.columns().gyr.is_some();
-    let (mut all_acc, mut all_t, mut all_gyr, mut mag_rows) =
-        (Vec::new(), Vec::new(), Vec::new(), Vec::new());
-    for rec in reader.by_ref() {
-        let rec = rec?;
-        if a.align {
-            all_acc.push(rec.sample.acc);
-            all_t.push(rec.sample.t_s);
-            all_gyr.push(rec.sample.gyr);
-        }
-        if let Some(m) = rec.sample.mag {
-            mags.push(m);
-            accs.push(rec.sample.acc);
-            mag_rows.push(all_acc.len().saturating_sub(1));
-        }
-    }
-    let counts = raw_unit.is_raw();
-    let field = match a.field_ut {
-        Some(f) => {
-            anyhow::ensure!(
-                f.is_finite() && f > 0.0,
-                "--field-ut must be positive, not {f}"
-            );
-            FieldStrength::Given(f)
-        }
-        None if counts => FieldStrength::Given(1.0),
-        None => FieldStrength::Estimate,
-    };
-    let opts = MagFitOptions {
-        kind: kind(&a.kind)?,
-        field_strength: field,
+    let opts = MagOptions {
+        kind: parse_fit_kind(&a.kind)?,
+        field_ut: a.field_ut,
         refine: !a.no_refine,
-        outliers: if a.no_outliers {
-            None
-        } else {
-            MagFitOptions::default().outliers
-        },
-        ..MagFitOptions::default()
+        outliers: !a.no_outliers,
+        align: a.align,
     };
-    let fit = mag::fit(&mags, &opts)
-        .with_context(|| format!("magnetometer calibration of {}", a.input.display()))?;
-    say!("{fit}");
-    let mut model = fit.model(IntrinsicModel::identity())?;
-    if a.align {
-        // Only still samples measure gravity: the accelerometer steady over ±0.1 s (within
-        // 2 % of g) and, when the log has a gyro, turning at less than 3 °/s.
-        let still = still_rows(&all_t, &all_acc, has_gyr.then_some(&all_gyr[..]));
-        let (s_acc, s_mag): (Vec<_>, Vec<_>) = mag_rows
-            .iter()
-            .zip(accs.iter().zip(&mags))
-            .filter(|(row, _)| still[**row])
-            .map(|(_, (acc, m))| (*acc, *m))
-            .unzip();
-        if s_acc.len() < 200 {
-            bail!(
-                "{}: --align needs the sensor held still in several orientations (it measures \
-                 gravity against the field), but only {} magnetometer samples are still (of {}): \
-                 record 10 or more static poses of a few seconds each, tilted in different \
-                 directions, in the same log or a separate one",
-                a.input.display(),
-                s_acc.len(),
-                mags.len()
-            );
-        }
-        let al = mag::align_to_accel(&s_acc, &s_mag, &model, &AlignOptions::default())
-            .context("magnetometer-to-accelerometer alignment")?;
-        let r = al.rotation.scaled_axis();
-        say!(
-            "alignment to the accelerometer: rotation {:.3}° about ({:.3}, {:.3}, {:.3}), dip {:.3}°, \
-             RMS of g·m - cos(90°-dip) {:.2e} -> {:.2e} ({} samples)",
-            r.norm().to_degrees(),
-            r.x / r.norm().max(1e-300),
-            r.y / r.norm().max(1e-300),
-            r.z / r.norm().max(1e-300),
-            al.dip_rad.to_degrees(),
-            al.residual_before,
-            al.residual_after,
-            al.samples_used
-        );
-        model = al.model;
+    let mut rows = progress::RowProgress::for_input(&a.input, "reading");
+    let rec = MagRecording::read(&a.input, &a.input_opts.spec(), a.align, &mut || rows.tick());
+    rows.finish();
+    let rec = rec?;
+    for w in &rec.warnings {
+        eprintln!("{w}");
     }
+    let res = calibrate_mag(&rec, &opts)?;
+    for line in &res.report {
+        say!("{line}");
+    }
+    let (fit, model) = (&res.fit, &res.model);
     if a.um7 {
         let regs = mag::um7_registers(
-            &model,
+            model,
             None,
             &Um7ExportOptions::unit_norm_mag(fit.field_strength),
         )?;
         say!("{}", mag::um7_listing(&regs));
     }
+    let mags = || rec.mag.iter().flatten();
     if let Some(p) = &a.plot {
-        let corrected: Vec<Vector3<f64>> = mags.iter().map(|b| model.correct(b, None)).collect();
-        let mut plot = orient_plot::MagCalibrationPlot::new(mags.clone(), corrected);
+        let corrected: Vec<Vector3<f64>> = mags().map(|b| res.correct(b)).collect();
+        let mut plot = orient_plot::MagCalibrationPlot::new(mags().copied().collect(), corrected);
         plot.title = format!("Magnetometer calibration: {}", a.input.display());
         plot.fit = Some(orient_plot::Ellipsoid::from_soft_iron(
             fit.hard_iron,
@@ -223,7 +108,7 @@ pub fn run(a: Args) -> Result<()> {
             fit.field_strength,
         )?);
         plot.field = Some(fit.field_strength);
-        if counts {
+        if rec.unit.is_raw() {
             // Raw counts in, normalised field out: neither is µT.
             plot.unit = "a.u.".into();
         }
@@ -231,34 +116,11 @@ pub fn run(a: Args) -> Result<()> {
         eprintln!("plot written to {}", p.display());
     }
     if let Some(p) = &a.coverage_plot {
-        let dirs: Vec<Vector3<f64>> = mags.iter().map(|b| fit.correct(b).normalize()).collect();
+        let dirs: Vec<Vector3<f64>> = mags().map(|b| fit.correct(b).normalize()).collect();
         orient_plot::save(&orient_plot::CoverageSpherePlot::new(dirs), p)?;
         eprintln!("coverage plot written to {}", p.display());
     }
     // The file: the magnetometer section of this model, the other sections from the base.
-    let mut cal = a.out.base_file()?;
-    let units = LogUnits {
-        mag: raw_unit,
-        ..LogUnits::default()
-    };
-    let full = ImuModel {
-        mag: model,
-        ..ImuModel::identity()
-    };
-    cal.magnetometer = CalFile::from_model(&full, &units).magnetometer;
-    if let Some(s) = cal.magnetometer.as_mut()
-        && counts
-        && a.field_ut.is_none()
-    {
-        s.unit = MagUnit::Normalized;
-    }
-    a.out.save(
-        cal,
-        format!(
-            "orient calibrate mag ({} fit, {} samples of {})",
-            fit.kind,
-            mags.len(),
-            a.input.display()
-        ),
-    )
+    let cal = res.cal_file(a.out.base_file()?);
+    a.out.save(cal, res.method())
 }

@@ -1,7 +1,7 @@
 //! `orient calibrate thermal`: bias(T) polynomials from a static warm-up (AN-1008 eq. 3–9).
 
 use super::output::CalOutput;
-use super::recording::{Needs, Recording};
+use super::recording::Needs;
 use crate::cmd::common::InputOpts;
 use anyhow::{Context, Result, bail};
 use orient_calib::thermal::{OrderSelection, ThermalFitConfig, fit_thermal_vec3};
@@ -115,7 +115,7 @@ pub fn run(a: Args) -> Result<()> {
         },
     };
     let max_order = a.max_order;
-    let rec = Recording::read(
+    let rec = super::recording::read(
         &a.input,
         &a.input_opts,
         Needs {
