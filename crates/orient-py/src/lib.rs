@@ -20,6 +20,8 @@ use std::borrow::Cow;
 use std::panic::{AssertUnwindSafe, catch_unwind};
 use std::path::PathBuf;
 
+mod calib;
+
 pyo3::create_exception!(
     _orient,
     OrientError,
@@ -182,8 +184,78 @@ fn times(
     }
 }
 
-/// The samples of the arrays, checked: gyro and accelerometer rows finite; a magnetometer
-/// row with a NaN (or any non-finite value) is a row without a magnetometer sample.
+/// The rows of N×3 arrays (and their times and temperatures) as samples, their gyro and
+/// accelerometer rows checked finite once for all ([`Rows::new`]).
+#[derive(Clone, Copy)]
+struct Rows<'a> {
+    t: &'a [f64],
+    gyr: &'a [f64],
+    acc: &'a [f64],
+    mag: Option<&'a [f64]>,
+    temp: Option<&'a [f64]>,
+}
+
+/// Whether every value is finite: a branch-free pass of 64-bit integer and, add and or that
+/// the compiler vectorises with SSE2 alone. A value is not finite when its exponent bits are
+/// all ones (IEEE 754), that is when adding one to the exponent field carries into the sign.
+fn all_finite(v: &[f64]) -> bool {
+    const EXP: u64 = 0x7ff << 52;
+    let carry = v
+        .iter()
+        .fold(0u64, |acc, x| acc | ((x.to_bits() & EXP) + (1 << 52)));
+    carry >> 63 == 0
+}
+
+impl<'a> Rows<'a> {
+    /// The rows, refused when a gyro or accelerometer value is not finite (naming it: only
+    /// magnetometer rows may be NaN, rows without a magnetometer sample).
+    fn new(
+        t: &'a [f64],
+        gyr: &'a [f64],
+        acc: &'a [f64],
+        mag: Option<&'a [f64]>,
+        temp: Option<&'a [f64]>,
+    ) -> Result<Self, String> {
+        for (name, a) in [("gyr", gyr), ("acc", acc)] {
+            if !all_finite(a) {
+                let i = a.iter().position(|x| !x.is_finite()).unwrap_or(0);
+                return Err(format!(
+                    "{name}[{}] ({}) is {}: gyro and accelerometer rows must be finite (only mag \
+                     rows may be NaN: no magnetometer sample on that row)",
+                    i / 3,
+                    ["x", "y", "z"][i % 3],
+                    a[i]
+                ));
+            }
+        }
+        Ok(Self {
+            t,
+            gyr,
+            acc,
+            mag,
+            temp,
+        })
+    }
+
+    /// Sample `i`; a magnetometer row with a NaN (or any non-finite value) is a row without a
+    /// magnetometer sample.
+    #[inline]
+    fn sample(&self, i: usize) -> ImuSample<f64> {
+        let mut s = ImuSample::new(self.t[i], v3(self.gyr, i), v3(self.acc, i));
+        if let Some(m) = self.mag {
+            let m = v3(m, i);
+            if m.iter().all(|x| x.is_finite()) {
+                s.mag = Some(m);
+            }
+        }
+        if let Some(tc) = self.temp {
+            s.temp_c = tc[i].is_finite().then_some(tc[i]);
+        }
+        s
+    }
+}
+
+/// The samples of the arrays, checked (see [`Rows::new`]).
 fn samples(
     t: &[f64],
     gyr: &[f64],
@@ -191,97 +263,200 @@ fn samples(
     mag: Option<&[f64]>,
     temp: Option<&[f64]>,
 ) -> Result<Vec<ImuSample<f64>>, String> {
-    let axis = ["x", "y", "z"];
-    let mut out = Vec::with_capacity(t.len());
-    for (i, &ti) in t.iter().enumerate() {
-        for (name, a) in [("gyr", gyr), ("acc", acc)] {
-            if let Some(k) = (0..3).find(|&k| !a[3 * i + k].is_finite()) {
-                return Err(format!(
-                    "{name}[{i}] ({}) is {}: gyro and accelerometer rows must be finite (only mag \
-                     rows may be NaN: no magnetometer sample on that row)",
-                    axis[k],
-                    a[3 * i + k]
-                ));
-            }
-        }
-        let mut s = ImuSample::new(ti, v3(gyr, i), v3(acc, i));
-        if let Some(m) = mag {
-            let m = v3(m, i);
-            if m.iter().all(|x| x.is_finite()) {
-                s.mag = Some(m);
-            }
-        }
-        if let Some(tc) = temp {
-            s.temp_c = tc[i].is_finite().then_some(tc[i]);
-        }
-        out.push(s);
-    }
-    Ok(out)
+    let rows = Rows::new(t, gyr, acc, mag, temp)?;
+    Ok((0..t.len()).map(|i| rows.sample(i)).collect())
 }
 
-/// The columns of a run of estimates.
-#[derive(Default)]
+/// The float columns of a run of estimates and their widths, in the order of their blocks
+/// (the Euler angles are not among them: `FuseResult.euler_deg` computes them from the
+/// quaternions with [`euler_deg`] when it is first read).
+const FLOAT_COLUMNS: [(&str, usize); 6] = [
+    ("t_s", 1),
+    ("quat", 4),
+    ("sigma_deg", 3),
+    ("gyro_bias", 3),
+    ("lin_acc", 3),
+    ("lin_acc_earth", 3),
+];
+/// Floats per row over all float columns.
+const FLOATS: usize = 17;
+/// Where each float column's block starts, in rows of capacity.
+const BLOCK: [usize; 6] = [0, 1, 5, 8, 11, 14];
+
+/// The columns of a run of estimates, in the units of `orient fuse`'s output columns, in one
+/// allocation: a block per column of `cap` rows (`FLOAT_COLUMNS`), and one per flag, each
+/// element written once (no zeroing first). Measured on BROAD trial 06 (callgrind and perf
+/// on the Python process): a dozen separate growing columns and a copy of the input samples
+/// spent about a fifth of `orient.fuse` in the kernel's page faults; two buffers, with the
+/// samples made row by row, spend under 2 %.
 struct Columns {
-    t_s: Vec<f64>,
-    quat: Vec<f64>,
-    euler: Vec<f64>,
-    sigma: Vec<f64>,
-    bias: Vec<f64>,
-    lin_acc: Vec<f64>,
-    lin_acc_earth: Vec<f64>,
-    flags: [Vec<bool>; 6],
+    rows: usize,
+    cap: usize,
+    f: Vec<std::mem::MaybeUninit<f64>>,
+    flags: Vec<std::mem::MaybeUninit<bool>>,
+}
+
+impl Default for Columns {
+    fn default() -> Self {
+        Self::with_capacity(1024)
+    }
+}
+
+/// `n` uninitialised elements.
+fn uninit<T>(n: usize) -> Vec<std::mem::MaybeUninit<T>> {
+    let mut v = Vec::with_capacity(n);
+    v.resize_with(n, std::mem::MaybeUninit::uninit);
+    v
+}
+
+/// The vector of elements that are all initialised.
+///
+/// # Safety
+/// Every element of `v` must have been written.
+unsafe fn assume_init<T>(v: Vec<std::mem::MaybeUninit<T>>) -> Vec<T> {
+    let mut v = std::mem::ManuallyDrop::new(v);
+    // SAFETY: `MaybeUninit<T>` has the layout of `T`, the elements are initialised (the
+    // caller's promise), and the allocation is handed over whole.
+    unsafe { Vec::from_raw_parts(v.as_mut_ptr().cast::<T>(), v.len(), v.capacity()) }
 }
 
 impl Columns {
     fn with_capacity(n: usize) -> Self {
+        let cap = n.max(1);
         Self {
-            t_s: Vec::with_capacity(n),
-            quat: Vec::with_capacity(4 * n),
-            euler: Vec::with_capacity(3 * n),
-            sigma: Vec::with_capacity(3 * n),
-            bias: Vec::with_capacity(3 * n),
-            lin_acc: Vec::with_capacity(3 * n),
-            lin_acc_earth: Vec::with_capacity(3 * n),
-            flags: std::array::from_fn(|_| Vec::with_capacity(n)),
+            rows: 0,
+            cap,
+            f: uninit(FLOATS * cap),
+            flags: uninit(FLAG_NAMES.len() * cap),
         }
     }
 
+    /// Twice the room, the blocks moved.
+    #[cold]
+    fn grow(&mut self) {
+        let mut bigger = Self::with_capacity(2 * self.cap);
+        for (k, (_, w)) in FLOAT_COLUMNS.iter().enumerate() {
+            let (from, to) = (BLOCK[k] * self.cap, BLOCK[k] * bigger.cap);
+            bigger.f[to..to + w * self.rows].copy_from_slice(&self.f[from..from + w * self.rows]);
+        }
+        for k in 0..FLAG_NAMES.len() {
+            bigger.flags[k * bigger.cap..k * bigger.cap + self.rows]
+                .copy_from_slice(&self.flags[k * self.cap..k * self.cap + self.rows]);
+        }
+        bigger.rows = self.rows;
+        *self = bigger;
+    }
+
     /// One estimate in the units of `orient fuse`'s output columns.
+    #[inline]
     fn push(&mut self, t_s: f64, e: &Estimate<f64>) {
-        self.t_s.push(t_s);
-        self.quat.extend(quat_to_wxyz(&e.q));
-        self.euler.extend(Euler::from_quaternion(&e.q).to_degrees());
+        if self.rows == self.cap {
+            self.grow();
+        }
+        let (i, c) = (self.rows, self.cap);
         let deg3 = |v: Option<Vector3<f64>>| match v {
             Some(v) => [v.x.to_degrees(), v.y.to_degrees(), v.z.to_degrees()],
             None => [f64::NAN; 3],
         };
-        self.sigma.extend(deg3(e.sigma_rpy));
-        self.bias.extend(deg3(e.gyro_bias));
-        self.lin_acc.extend(e.lin_acc_body.iter());
-        self.lin_acc_earth.extend(e.lin_acc_earth.iter());
-        for (f, b) in self.flags.iter_mut().zip(flag_values(e)) {
-            f.push(b);
+        let f = &mut self.f;
+        f[i].write(t_s);
+        let put = |f: &mut [std::mem::MaybeUninit<f64>], at: usize, v: &[f64]| {
+            for (o, x) in f[at..at + v.len()].iter_mut().zip(v) {
+                o.write(*x);
+            }
+        };
+        put(f, c + 4 * i, &quat_to_wxyz(&e.q));
+        put(f, BLOCK[2] * c + 3 * i, &deg3(e.sigma_rpy));
+        put(f, BLOCK[3] * c + 3 * i, &deg3(e.gyro_bias));
+        put(f, BLOCK[4] * c + 3 * i, e.lin_acc_body.as_slice());
+        put(f, BLOCK[5] * c + 3 * i, e.lin_acc_earth.as_slice());
+        for (k, b) in flag_values(e).into_iter().enumerate() {
+            self.flags[k * c + i].write(b);
         }
+        self.rows += 1;
     }
 
-    fn into_dict(self, py: Python<'_>) -> PyResult<Bound<'_, PyDict>> {
-        let n = self.t_s.len();
-        let d = PyDict::new(py);
-        let arr = |v: Vec<f64>, w: usize| PyArray1::from_vec(py, v).reshape([n, w]);
-        d.set_item("t_s", PyArray1::from_vec(py, self.t_s))?;
-        d.set_item("quat", arr(self.quat, 4)?)?;
-        d.set_item("euler_deg", arr(self.euler, 3)?)?;
-        d.set_item("sigma_deg", arr(self.sigma, 3)?)?;
-        d.set_item("gyro_bias", arr(self.bias, 3)?)?;
-        d.set_item("lin_acc", arr(self.lin_acc, 3)?)?;
-        d.set_item("lin_acc_earth", arr(self.lin_acc_earth, 3)?)?;
-        let flags = PyDict::new(py);
-        for (name, f) in FLAG_NAMES.iter().zip(self.flags) {
-            flags.set_item(name, PyArray1::from_vec(py, f))?;
+    /// The columns as numpy arrays: C-contiguous views of one buffer for the floats and one
+    /// for the flags.
+    fn into_dict(mut self, py: Python<'_>) -> PyResult<Bound<'_, PyDict>> {
+        let (n, c) = (self.rows, self.cap);
+        // The room no row used.
+        for k in 0..FLOAT_COLUMNS.len() {
+            let (start, w) = (BLOCK[k] * c, FLOAT_COLUMNS[k].1);
+            let end = BLOCK.get(k + 1).map_or(FLOATS * c, |b| b * c);
+            for x in &mut self.f[start + w * n..end] {
+                x.write(0.0);
+            }
         }
-        d.set_item("flags", flags)?;
+        for k in 0..FLAG_NAMES.len() {
+            for x in &mut self.flags[k * c + n..(k + 1) * c] {
+                x.write(false);
+            }
+        }
+        // SAFETY: every element was written: the rows by `push`, the rest just above.
+        let (f, flags) = unsafe { (assume_init(self.f), assume_init(self.flags)) };
+        let d = PyDict::new(py);
+        let all = PyArray1::from_vec(py, f);
+        let slice = |start: usize, len: usize| {
+            pyo3::types::PySlice::new(py, start as isize, (start + len) as isize, 1)
+        };
+        for (k, (name, w)) in FLOAT_COLUMNS.iter().enumerate() {
+            let v = all.get_item(slice(BLOCK[k] * c, w * n))?;
+            let v = if *w == 1 {
+                v
+            } else {
+                v.call_method1("reshape", ((n, *w),))?
+            };
+            d.set_item(*name, v)?;
+        }
+        let all = PyArray1::from_vec(py, flags);
+        let fl = PyDict::new(py);
+        for (k, name) in FLAG_NAMES.iter().enumerate() {
+            fl.set_item(name, all.get_item(slice(k * c, n))?)?;
+        }
+        d.set_item("flags", fl)?;
         Ok(d)
     }
+}
+
+/// Euler angles (yaw, pitch, roll) in degrees of N×4 quaternions (w, x, y, z), as `orient
+/// fuse` writes them (see `orient.euler_deg`).
+#[pyfunction]
+fn euler_deg<'py>(
+    py: Python<'py>,
+    quat: PyReadonlyArray2<'py, f64>,
+) -> PyResult<Bound<'py, PyArray2<f64>>> {
+    let q = rows4("quat", &quat)?;
+    let out = py.detach(|| {
+        let mut out = Vec::with_capacity(3 * q.len() / 4);
+        for q in q.chunks_exact(4) {
+            let v = orient::orient_core::nalgebra::Quaternion::new(q[0], q[1], q[2], q[3]);
+            let e = if v.coords.iter().all(|x| x.is_finite()) && v.norm() > 1e-9 {
+                Euler::from_quaternion(&orient::UnitQuaternion::new_normalize(v)).to_degrees()
+            } else {
+                [f64::NAN; 3]
+            };
+            out.extend(e);
+        }
+        out
+    });
+    let n = out.len() / 3;
+    PyArray1::from_vec(py, out).reshape([n, 3])
+}
+
+/// An N×4 float64 array as a row-major slice (borrowed when contiguous).
+fn rows4<'a>(name: &str, a: &'a PyReadonlyArray2<'_, f64>) -> PyResult<Cow<'a, [f64]>> {
+    let shape = a.shape();
+    if shape[1] != 4 {
+        return Err(bad(format!(
+            "{name} must be an N×4 array, got shape ({}, {})",
+            shape[0], shape[1]
+        )));
+    }
+    Ok(match a.as_slice() {
+        Ok(s) => Cow::Borrowed(s),
+        Err(_) => Cow::Owned(a.as_array().iter().copied().collect()),
+    })
 }
 
 impl orient::EstimateSink for Columns {
@@ -370,15 +545,17 @@ fn fuse<'py>(
     let cal_path = cal.as_ref().map(|c| c.file.path().to_path_buf());
     let (cols, report) = work(py, || {
         let t = times(n, t.as_deref(), rate_hz, 0.0).map_err(anyhow::Error::msg)?;
-        let raw = samples(&t, &g, &a, m.as_deref(), tc.as_deref()).map_err(anyhow::Error::msg)?;
+        let rows =
+            Rows::new(&t, &g, &a, m.as_deref(), tc.as_deref()).map_err(anyhow::Error::msg)?;
         let mut fuser = Fuser::new(&opts)?;
         let mut out = Columns::with_capacity(n);
-        for (i, s) in raw.iter().enumerate() {
+        for i in 0..n {
+            let s = rows.sample(i);
             let s = match (&model, &cal_path) {
                 (Some(md), Some(p)) => {
-                    orient::input::correct_sample_checked(md, s, &format!("row {i}"), p)?
+                    orient::input::correct_sample_checked(md, &s, &format!("row {i}"), p)?
                 }
-                _ => *s,
+                _ => s,
             };
             fuser.push(&s, None, None, None, &mut out)?;
         }
@@ -835,18 +1012,19 @@ impl Filter {
             {
                 anyhow::bail!("t_s[0] = {t0} does not increase (previous sample: {p})");
             }
-            let rows = samples(&t, &g, &a, m.as_deref(), None).map_err(anyhow::Error::msg)?;
+            let rows = Rows::new(&t, &g, &a, m.as_deref(), None).map_err(anyhow::Error::msg)?;
             let mut c = Columns::with_capacity(n);
             let mut last = None;
-            for s in &rows {
-                let e = f.update(s);
+            for i in 0..n {
+                let s = rows.sample(i);
+                let e = f.update(&s);
                 c.push(s.t_s, &e);
-                last = Some(e);
+                last = Some((s.t_s, e));
             }
             Ok((c, last))
         })?;
         let (cols, last) = cols;
-        if let (Some(&t), Some(e)) = (cols.t_s.last(), last) {
+        if let Some((t, e)) = last {
             self.t_s = Some(t);
             self.last = Some(e);
         }
@@ -1059,6 +1237,8 @@ fn _orient(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(mag_delay, m)?)?;
     m.add_function(wrap_pyfunction!(filters, m)?)?;
     m.add_function(wrap_pyfunction!(errors_deg, m)?)?;
+    m.add_function(wrap_pyfunction!(euler_deg, m)?)?;
+    calib::register(m)?;
     m.add("__version__", env!("CARGO_PKG_VERSION"))?;
     Ok(())
 }

@@ -49,6 +49,20 @@ def test_fuse_outputs(excerpt):
         assert "lin_acc_u_m_s2" in r.to_pandas().columns
 
 
+def test_euler_angles_are_those_of_the_quaternions(excerpt):
+    r = orient.fuse(excerpt.gyr, excerpt.acc, excerpt.mag, t_s=excerpt.t_s)
+    e = r.euler_deg  # computed when first read, then kept
+    assert e is r.euler_deg and e.shape == (len(r), 3)
+    np.testing.assert_array_equal(e, orient.euler_deg(r.quat))
+    # yaw 30°, pitch 0, roll 0: q = (cos 15°, 0, 0, sin 15°); a NaN row stays NaN.
+    h = np.radians(15.0)
+    q = np.array([[1.0, 0, 0, 0], [np.cos(h), 0, 0, np.sin(h)], [np.nan, 0, 0, 0]])
+    np.testing.assert_allclose(orient.euler_deg(q)[:2], [[0, 0, 0], [30, 0, 0]], atol=1e-12)
+    assert np.isnan(orient.euler_deg(q)[2]).all()
+    with pytest.raises(ValueError, match="quat must be an N×4 array"):
+        orient.euler_deg(q[:, :3])
+
+
 def test_fuse_variants(excerpt):
     g, a, m, t = excerpt.gyr[:3000], excerpt.acc[:3000], excerpt.mag[:3000], excerpt.t_s[:3000]
     six = orient.fuse(g, a, t_s=t)

@@ -1,5 +1,7 @@
-"""The cost per sample of orient.fuse (9D EKF, every output) against vqf.VQF.updateBatch on the
-same arrays, in the same process (the best of several interleaved runs of each)."""
+"""The cost per sample of orient.fuse (9D EKF, default outputs) against vqf.VQF.updateBatch on
+the same arrays, in the same process (the best of several interleaved runs of each; wall time
+and the CPU time of the calling thread, which both run on). The measurement itself, with
+more rounds: examples/bench_fuse_vqf.py."""
 
 import time
 
@@ -9,25 +11,25 @@ import pytest
 import orient
 
 
-def best_ns(f, n, rounds):
-    best = float("inf")
-    for _ in range(rounds):
-        start = time.perf_counter()
-        f()
-        best = min(best, time.perf_counter() - start)
-    return 1e9 * best / n
+def timed(f):
+    w, c = time.perf_counter(), time.thread_time()
+    f()
+    return time.perf_counter() - w, time.thread_time() - c
 
 
-def test_fuse_costs_about_what_vqf_costs(trial06):
+def test_fuse_costs_no_more_than_vqf(trial06):
     vqf = pytest.importorskip("vqf")
     log = orient.read_log(trial06)
     n, dt = len(log), float(np.median(np.diff(log.t_s)))
-    ours, theirs = [], []
-    for _ in range(3):  # interleaved: both see the same machine load
-        ours.append(best_ns(lambda: orient.fuse(log.gyr, log.acc, log.mag, t_s=log.t_s), n, 2))
-        theirs.append(best_ns(lambda: vqf.VQF(dt).updateBatch(log.gyr, log.acc, log.mag), n, 2))
-    o, v = min(ours), min(theirs)
-    print(f"\nper sample on {trial06.name} ({n} rows): orient.fuse (ekf 9D, all outputs) "
-          f"{o:.0f} ns, vqf.VQF.updateBatch (9D) {v:.0f} ns, ratio {o / v:.2f}")
-    # A guard against gross regressions only: a shared CI machine's load makes timings noisy.
-    assert o < 2.5 * v
+    ours = [np.inf, np.inf]
+    theirs = [np.inf, np.inf]
+    for _ in range(6):  # interleaved: both see the same machine load
+        ours = np.minimum(ours, timed(lambda: orient.fuse(log.gyr, log.acc, log.mag, t_s=log.t_s)))
+        theirs = np.minimum(theirs, timed(lambda: vqf.VQF(dt).updateBatch(log.gyr, log.acc, log.mag)))
+    o, v = 1e9 * ours / n, 1e9 * theirs / n
+    print(f"\nper sample on {trial06.name} ({n} rows): orient.fuse (ekf 9D) wall {o[0]:.0f} ns, "
+          f"thread CPU {o[1]:.0f} ns; vqf.VQF.updateBatch (9D) wall {v[0]:.0f} ns, thread CPU "
+          f"{v[1]:.0f} ns; ratio {o[1] / v[1]:.2f} (CPU)")
+    # A guard against regressions only: on a loaded CI machine even CPU time is noisy
+    # (measured on the 2-core development VM: 0.97-0.98).
+    assert o[1] < 1.25 * v[1]

@@ -17,7 +17,8 @@ Conventions
 
 Main entry points: :func:`fuse`, :func:`fuse_log`, the streaming filters :class:`Ekf`,
 :class:`Madgwick`, :class:`Mahony`, :class:`Complementary`, :class:`ChrEuler`,
-:class:`ChrQuaternion`, :func:`read_log`, :class:`Calibration`, :func:`mag_delay`,
+:class:`ChrQuaternion`, :func:`read_log`, :class:`Calibration`, the calibrations
+:func:`calibrate_mag`, :func:`calibrate_imu`, :func:`allan` and :func:`mag_delay`,
 :func:`errors_deg` (scoring against a reference), :mod:`orient.protocol`.
 """
 
@@ -31,23 +32,42 @@ from typing import Any, Dict, List, Mapping, Optional, Sequence, Tuple, Union
 import numpy as np
 
 from . import _orient
-from ._orient import Calibration, OrientError
+from ._orient import (
+    AllanResult,
+    AllanSensor,
+    Calibration,
+    CalibrationError,
+    CalibrationReport,
+    ImuCalibration,
+    MagCalibration,
+    OrientError,
+)
 
 __all__ = [
     "FILTERS",
+    "AllanResult",
+    "AllanSensor",
     "Calibration",
+    "CalibrationError",
+    "CalibrationReport",
     "ChrEuler",
     "ChrQuaternion",
     "Complementary",
     "Ekf",
     "Filter",
     "FuseResult",
+    "ImuCalibration",
     "Log",
+    "MagCalibration",
     "Madgwick",
     "Mahony",
     "MagDelay",
+    "allan",
+    "calibrate_imu",
+    "calibrate_mag",
     "OrientError",
     "errors_deg",
+    "euler_deg",
     "fuse",
     "fuse_log",
     "mag_delay",
@@ -144,7 +164,6 @@ class FuseResult:
 
     t_s: np.ndarray
     quat: np.ndarray
-    euler_deg: np.ndarray
     sigma_deg: np.ndarray
     gyro_bias: np.ndarray
     lin_acc: np.ndarray
@@ -155,6 +174,16 @@ class FuseResult:
     mag_delay_s: Optional[float] = None
     warnings: List[str] = field(default_factory=list)
     notes: List[str] = field(default_factory=list)
+    _euler_deg: Optional[np.ndarray] = field(default=None, repr=False, compare=False)
+
+    @property
+    def euler_deg(self) -> np.ndarray:
+        """(N, 3) Euler angles Z-Y-X of ``quat`` (yaw, pitch, roll), degrees: computed from
+        the quaternions when first read (:func:`euler_deg`, the conversion of ``orient fuse``),
+        then kept."""
+        if self._euler_deg is None:
+            self._euler_deg = euler_deg(self.quat)
+        return self._euler_deg
 
     def __len__(self) -> int:
         return len(self.t_s)
@@ -499,6 +528,14 @@ def mag_delay(
     return MagDelay(**_orient.mag_delay(t, g, m, max_delay_ms, horizon_ms))
 
 
+def euler_deg(quat: Any) -> np.ndarray:
+    """Euler angles Z-Y-X (yaw, pitch, roll) in degrees of (N, 4) quaternions (w, x, y, z):
+    the conversion ``orient fuse`` writes (AN-1005; at gimbal lock roll is 0 and yaw carries
+    the combined angle). Rows that are not a rotation (NaN, zero) give NaN. The GIL is
+    released."""
+    return _orient.euler_deg(_rows("quat", quat, width=4))
+
+
 def errors_deg(
     quat: Any,
     ref_quat: Any,
@@ -518,6 +555,273 @@ def errors_deg(
     r = _rows("ref_quat", ref_quat, q.shape[0], width=4)
     _frame(frame)
     return _orient.errors_deg(q, r, frame, _frame(ref_frame or frame, "ref_frame"))
+
+
+def _source(source: Any, what: str) -> Tuple[Optional[str], Optional["Log"]]:
+    """The first argument of a calibration: the path of a log, or a :class:`Log`."""
+    if source is None:
+        return None, None
+    if isinstance(source, (str, os.PathLike)):
+        return os.fspath(source), None
+    if isinstance(source, Log):
+        return None, source
+    raise TypeError(
+        f"{what}: the first argument is the path of a log or an orient.Log (from read_log), "
+        f"not {type(source).__name__}; pass arrays by keyword ({what}(acc=..., gyr=...))"
+    )
+
+
+def _no_arrays(what: str, **arrays: Any) -> None:
+    given = sorted(k for k, v in arrays.items() if v is not None)
+    if given:
+        raise TypeError(f"{what}: give a log or the arrays {', '.join(given)}, not both")
+
+
+def _log_units(log: "Log") -> Optional[str]:
+    """The --units spec of a Log's arrays: raw units as they are, physical ones are SI."""
+    raw = [f"{k}={log.units[k]}" for k in ("gyr", "acc", "mag")
+           if log.units.get(k) in ("counts", "norm")]
+    return ",".join(raw) or None
+
+
+def _finish(r: Any) -> Any:
+    _warn(r.input_warnings)
+    return r
+
+
+def calibrate_mag(
+    source: Union[None, PathLike, "Log"] = None,
+    *,
+    mag: Any = None,
+    t_s: Any = None,
+    acc: Any = None,
+    gyr: Any = None,
+    units: Optional[str] = None,
+    columns: Optional[str] = None,
+    rate_hz: Optional[float] = None,
+    kind: str = "auto",
+    field_ut: Optional[float] = None,
+    refine: bool = True,
+    outliers: bool = True,
+    align: bool = False,
+) -> MagCalibration:
+    """Magnetometer hard and soft iron (AN-1008 eq. 11: ``b_c = D (b − b_h)``), as
+    ``orient calibrate mag``: the same fit, report and calibration file.
+
+    Record the sensor, mounted where it will be used, while turning it through as many
+    orientations as possible (every axis pointing up and down). The fit is ellipsoid-specific
+    least squares (Li & Griffiths 2004) with outlier rejection and, when the samples cover
+    most of the sphere, a geometric refinement.
+
+    Parameters
+    ----------
+    source : the path of a log (read as the command reads it; ``units``, ``columns`` and
+        ``rate_hz`` are its ``--units``, ``--columns`` and ``--rate``), or a :class:`Log`;
+        else the arrays:
+    mag : (N, 3) magnetometer rows; rows of NaN have no sample. In µT, or in the unit
+        ``units`` names (``"mag=counts"`` for raw counts; ``"mag=gauss"`` is converted).
+    t_s, acc, gyr : time (N,) s, accelerometer (N, 3) m/s² and gyro (N, 3) rad/s, for
+        ``align`` (to find the rows where the sensor is still).
+    kind : "auto" (chosen by the data), "offset" (hard iron only), "diagonal", "full".
+    field_ut : the local total field intensity, µT (a world magnetic model); estimated when
+        None (raw counts are then normalised to 1).
+    refine, outliers : the geometric refinement and the outlier rejection (on by default).
+    align : also align the magnetometer axes to the accelerometer's (needs several still
+        poses in the recording).
+
+    Returns
+    -------
+    MagCalibration
+        ``hard_iron``, ``soft_iron``, ``matrix`` (the D written to the file), ``field_strength``,
+        the residuals (``std_over_mean``, …), ``coverage``, ``outliers``, ``report`` (the text
+        the command prints), ``correct(mag)``, ``to_calibration()`` and ``save(path)``.
+
+    Raises
+    ------
+    CalibrationError
+        data that cannot determine the parameters (too few samples, a planar rotation, too
+        little coverage, a disturbed field), with what to record instead.
+    OrientError
+        a log that cannot be read (with ``file``, ``line``, ``column``).
+    TypeError, ValueError
+        arrays of the wrong shape or type, an unknown kind.
+
+    The GIL is released during the fit.
+    """
+    path, log = _source(source, "calibrate_mag")
+    if path is not None:
+        _no_arrays("calibrate_mag", mag=mag, t_s=t_s, acc=acc, gyr=gyr)
+        r = _orient.calibrate_mag(path, None, None, None, None, units, columns, rate_hz,
+                                  kind, field_ut, refine, outliers, align)
+        return _finish(r)
+    if log is not None:
+        _no_arrays("calibrate_mag", mag=mag, t_s=t_s, acc=acc, gyr=gyr)
+        if log.mag is None:
+            raise ValueError("calibrate_mag: the log has no magnetometer columns")
+        mag, t_s, acc, gyr, units = log.mag, log.t_s, log.acc, log.gyr, _log_units(log)
+    m = _rows("mag", mag)
+    n = m.shape[0]
+    a = None if acc is None else _rows("acc", acc, n)
+    g = None if gyr is None else _rows("gyr", gyr, n)
+    t = _vec("t_s", t_s, n)
+    if align and (a is None or t is None):
+        raise ValueError("align=True needs acc and t_s (the accelerometer rows and their times)")
+    return _finish(_orient.calibrate_mag(None, m, t, a, g, units, None, None, kind, field_ut,
+                                         refine, outliers, align))
+
+
+def calibrate_imu(
+    source: Union[None, PathLike, "Log"] = None,
+    *,
+    acc: Any = None,
+    gyr: Any = None,
+    t_s: Any = None,
+    rate_hz: Optional[float] = None,
+    units: Optional[str] = None,
+    columns: Optional[str] = None,
+    init_rest: float = 30.0,
+    window: float = 1.0,
+    min_pose: float = 1.0,
+    gravity: float = 9.80665,
+    gyro: bool = True,
+    joint: bool = True,
+    g_sensitivity: bool = True,
+    refine_edges: bool = True,
+    gyro_nominal: Optional[float] = None,
+) -> ImuCalibration:
+    """Accelerometer and gyro bias, scale and misalignment from a multi-position session
+    (Tedaldi, Pretto, Menegatti, ICRA 2014; AN-1008 eq. 2 and 5), refined jointly by
+    maximum likelihood, as ``orient calibrate imu``: the same fit, report and file.
+
+    Record the sensor at rest for ``init_rest`` seconds (30–50 s), then 12 or more static
+    poses of 2–5 s each (every axis up, down and tilted), turning it by hand between them.
+
+    Parameters
+    ----------
+    source : the path of a log (``units``, ``columns``, ``rate_hz`` as the command's
+        ``--units``, ``--columns``, ``--rate``), or a :class:`Log`; else the arrays:
+    acc, gyr : (N, 3) raw accelerometer and gyro rows: SI (m/s², rad/s), or the units
+        ``units`` names (``"acc=counts,gyr=counts"`` for raw counts).
+    t_s : (N,) time, s; or ``rate_hz``.
+    init_rest, window, min_pose : the initial rest, the variance window and the shortest pose,
+        s (``--init-rest``, ``--window``, ``--min-pose``).
+    gravity : local gravity, m/s².
+    gyro : calibrate the gyro too (False: the accelerometer alone; ``gyr`` not needed).
+    joint, g_sensitivity, refine_edges : the joint refinement, its estimate of the gyro's
+        g-sensitivity C_ag, the gyro's refinement of the pose edges (all on by default).
+    gyro_nominal : the gyro's nominal scale, rad/s per raw unit (data sheet); searched when None.
+
+    Returns
+    -------
+    ImuCalibration
+        ``accel_sensitivity``, ``accel_bias``, ``accel_misalignment_deg``, ``gyro_sensitivity``,
+        ``gyro_bias``, ``gyro_misalignment``, ``g_sensitivity``, ``poses``, ``intervals``, the
+        residuals and parameters with their dilution of precision, ``report`` (the text the
+        command prints), ``to_calibration()`` and ``save(path)``.
+
+    Raises
+    ------
+    CalibrationError
+        a session that cannot determine the parameters (too few distinct orientations, no
+        initial rest, the sensor moving in it), with what to record instead.
+    OrientError, TypeError, ValueError
+        as :func:`calibrate_mag`.
+    """
+    path, log = _source(source, "calibrate_imu")
+    if path is not None:
+        _no_arrays("calibrate_imu", acc=acc, gyr=gyr, t_s=t_s)
+        return _finish(_orient.calibrate_imu(
+            path, None, None, None, units, columns, rate_hz, init_rest, window, min_pose,
+            gravity, gyro, joint, g_sensitivity, refine_edges, gyro_nominal))
+    if log is not None:
+        _no_arrays("calibrate_imu", acc=acc, gyr=gyr, t_s=t_s)
+        acc, gyr, t_s, units = log.acc, log.gyr, log.t_s, _log_units(log)
+    a = _rows("acc", acc)
+    n = a.shape[0]
+    g = None if gyr is None else _rows("gyr", gyr, n)
+    if gyro and g is None:
+        raise TypeError("calibrate_imu: gyr is required (or gyro=False for the accelerometer alone)")
+    return _finish(_orient.calibrate_imu(
+        None, a, g if gyro else None, _vec("t_s", t_s, n), units, None, rate_hz, init_rest,
+        window, min_pose, gravity, gyro, joint, g_sensitivity, refine_edges, gyro_nominal))
+
+
+def allan(
+    source: Union[None, PathLike, "Log"] = None,
+    *,
+    gyr: Any = None,
+    acc: Any = None,
+    t_s: Any = None,
+    rate_hz: Optional[float] = None,
+    units: Optional[str] = None,
+    columns: Optional[str] = None,
+    cal: Union[None, Calibration, PathLike] = None,
+    sensor: Optional[str] = None,
+    points_per_decade: int = 10,
+    allow_motion: bool = False,
+) -> AllanResult:
+    """Noise characterisation by the overlapping Allan deviation (IEEE Std 952-1997, Annex C)
+    of each axis of a static recording, as ``orient calibrate allan``: the same curves, terms
+    and report.
+
+    Record the sensor still (on a solid surface, temperature settled) for as long as you can:
+    the bias instability shows at τ of 10–1000 s, so hours are needed to see it.
+
+    Parameters
+    ----------
+    source : the path of a log (``units``, ``columns``, ``rate_hz`` as the command's flags),
+        or a :class:`Log`; else the arrays:
+    gyr, acc : (N, 3) rows, SI (rad/s, m/s²) or raw (``units="gyr=counts,acc=counts"``).
+    t_s : (N,) time, s; or ``rate_hz``.
+    cal : a :class:`Calibration` (or its path) applied first, so raw counts are analysed in
+        physical units.
+    sensor : "gyro", "accel" or "both"; default: the sensors given as arrays, or "gyro" for a
+        log (as the command).
+    points_per_decade : τ values per decade.
+    allow_motion : analyse a log in which the sensor moved (else refused).
+
+    Returns
+    -------
+    AllanResult
+        ``gyro`` and ``accel`` (:class:`AllanSensor`: ``tau_s``, ``adev`` (T, 3),
+        ``white_noise``, ``bias_instability``, ``random_walk`` per axis, ``terms`` in data-sheet
+        units), ``gyro_noise_dps_rt_hz`` (the EKF setting), ``report``, ``export(format)``.
+
+    Raises
+    ------
+    CalibrationError
+        a log too short for an Allan deviation, or one in which the sensor moved.
+    OrientError, TypeError, ValueError
+        as :func:`calibrate_mag`.
+    """
+    path, log = _source(source, "allan")
+    if log is not None:
+        _no_arrays("allan", gyr=gyr, acc=acc, t_s=t_s)
+        gyr, acc, t_s, units = log.gyr, log.acc, log.t_s, _log_units(log)
+        if sensor is None:
+            sensor = "gyro"
+    if path is not None:
+        _no_arrays("allan", gyr=gyr, acc=acc, t_s=t_s)
+        sensor = sensor or "gyro"
+    elif sensor is None:
+        sensor = "both" if gyr is not None and acc is not None else ("gyro" if gyr is not None else "accel")
+    if sensor not in ("gyro", "accel", "both"):
+        raise ValueError(f"sensor must be 'gyro', 'accel' or 'both', not {sensor!r}")
+    use_g, use_a = sensor in ("gyro", "both"), sensor in ("accel", "both")
+    if not (isinstance(points_per_decade, int) and points_per_decade > 0):
+        raise ValueError(f"points_per_decade must be a positive integer, not {points_per_decade!r}")
+    c = _calibration(cal)
+    if path is not None:
+        return _finish(_orient.allan(path, None, None, None, units, columns, rate_hz, c, use_g,
+                                     use_a, points_per_decade, allow_motion))
+    if (gyr if use_g else acc) is None:
+        raise TypeError(f"allan: sensor={sensor!r} needs the {'gyr' if use_g else 'acc'} rows")
+    first = _rows("gyr" if use_g else "acc", gyr if use_g else acc)
+    n = first.shape[0]
+    g = _rows("gyr", gyr, n) if use_g else None
+    a = _rows("acc", acc, n) if (use_a or acc is not None) else None
+    return _finish(_orient.allan(None, a, g, _vec("t_s", t_s, n), units, None, rate_hz, c,
+                                 use_g, use_a, points_per_decade, allow_motion))
 
 
 from . import protocol  # noqa: E402  (after the names it uses)
