@@ -9,7 +9,8 @@ magnetometer with its NaN rows filled by the last sample, as it needs one on eve
 runs alternate (orient, VQF, orient, …) so that both see the same machine load, and each
 number is the best of the rounds: wall time (``time.perf_counter``) and the CPU time of this
 thread (``time.thread_time``; both filters run on the calling thread). The ratio is orient
-over VQF; below 1 orient is the cheaper.
+over VQF; below 1 orient is the cheaper. ``orient.fuse`` computes the Euler angles when
+``euler_deg`` is first read (VQF gives none): the last line is the cost with them.
 """
 
 import argparse
@@ -52,17 +53,24 @@ def main() -> None:
     def theirs():
         vqf.VQF(dt).updateBatch(log.gyr, log.acc, mag)
 
-    ours(), theirs()  # warm up (page faults, first allocations)
+    def with_euler():
+        orient.fuse(log.gyr, log.acc, log.mag, t_s=log.t_s).euler_deg
+
+    ours(), theirs(), with_euler()  # warm up (page faults, first allocations)
     o = [float("inf")] * 2
     v = [float("inf")] * 2
+    e = [float("inf")] * 2
     for _ in range(a.rounds):
         o = [min(x, y) for x, y in zip(o, best(ours, 1))]
         v = [min(x, y) for x, y in zip(v, best(theirs, 1))]
+        e = [min(x, y) for x, y in zip(e, best(with_euler, 1))]
     ns = lambda s: 1e9 * s / n  # noqa: E731
     print(f"{a.trial}: {n} samples, best of {a.rounds} interleaved rounds, ns per sample")
     print(f"  orient.fuse (ekf 9D, default outputs)  wall {ns(o[0]):6.0f}  thread CPU {ns(o[1]):6.0f}")
     print(f"  vqf.VQF.updateBatch (9D)               wall {ns(v[0]):6.0f}  thread CPU {ns(v[1]):6.0f}")
     print(f"  ratio orient / VQF                     wall {o[0] / v[0]:6.2f}  thread CPU {o[1] / v[1]:6.2f}")
+    print(f"  orient.fuse, then .euler_deg read      wall {ns(e[0]):6.0f}  thread CPU {ns(e[1]):6.0f}"
+          f"  (ratio {e[1] / v[1]:.2f})")
 
 
 if __name__ == "__main__":

@@ -431,10 +431,15 @@ fn euler_deg<'py>(
         let mut out = Vec::with_capacity(3 * q.len() / 4);
         for q in q.chunks_exact(4) {
             let v = orient::orient_core::nalgebra::Quaternion::new(q[0], q[1], q[2], q[3]);
-            let e = if v.coords.iter().all(|x| x.is_finite()) && v.norm() > 1e-9 {
-                Euler::from_quaternion(&orient::UnitQuaternion::new_normalize(v)).to_degrees()
-            } else {
+            let norm = v.norm();
+            // A unit quaternion is taken as it is (the fused attitudes: the angles are then
+            // bit for bit those `orient fuse` writes); others are normalised first.
+            let e = if !(v.coords.iter().all(|x| x.is_finite()) && norm > 1e-9) {
                 [f64::NAN; 3]
+            } else if (norm - 1.0).abs() < 1e-12 {
+                Euler::from_quaternion(&orient::UnitQuaternion::new_unchecked(v)).to_degrees()
+            } else {
+                Euler::from_quaternion(&orient::UnitQuaternion::new_normalize(v)).to_degrees()
             };
             out.extend(e);
         }

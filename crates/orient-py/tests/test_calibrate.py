@@ -171,26 +171,32 @@ GYR_SCALE, GYR_BIAS = np.array([4700.0, 4800.0, 4750.0]), np.array([20.0, -35.0,
 
 def session(poses, rest_s=10.0, hold_s=3.0, move_s=1.5, rate=100.0, seed=2):
     """A multi-position session: rest, then a hold at each orientation (body-to-earth
-    matrices), joined by turns at a constant body rate; raw counts with a little noise."""
+    matrices), joined by turns at a constant body rate; raw counts with a little noise, the
+    times and the orientation of every row."""
     rng = np.random.default_rng(seed)
     up = np.array([0.0, 0.0, G])  # specific force at rest in the earth frame
-    acc, gyr = [], []
     r = poses[0]
-    hold = lambda r, s: [(r.T @ up, np.zeros(3))] * int(s * rate)  # noqa: E731
+    hold = lambda r, s: [(r, np.zeros(3))] * int(s * rate)  # noqa: E731
     rows = hold(r, rest_s)
     for nxt in poses[1:]:
         axis, angle = axis_angle(r.T @ nxt)
         m = int(move_s * rate)
         w = axis * angle / (m / rate)
         for k in range(1, m + 1):
-            rows.append(((r @ rotation(axis, angle * k / m)).T @ up, w))
+            rows.append((r @ rotation(axis, angle * k / m), w))
         r = nxt
         rows += hold(r, hold_s)
-    f = np.array([a for a, _ in rows])
+    rots = np.array([a for a, _ in rows])
+    f = rots.transpose(0, 2, 1) @ up
     w = np.array([b for _, b in rows])
     acc = f * ACC_SCALE + ACC_BIAS + 0.5 * rng.standard_normal(f.shape)
     gyr = w * GYR_SCALE + GYR_BIAS + 0.5 * rng.standard_normal(w.shape)
-    return acc, gyr, np.arange(len(rows)) / rate
+    return acc, gyr, np.arange(len(rows)) / rate, rots
+
+
+def physical(acc, gyr):
+    """The raw counts of `session` back in m/s² and rad/s."""
+    return (acc - ACC_BIAS) / ACC_SCALE, (gyr - GYR_BIAS) / GYR_SCALE
 
 
 def spread_poses(n=16, seed=4):
@@ -203,7 +209,7 @@ def spread_poses(n=16, seed=4):
 
 
 def test_imu_recovers_scale_and_bias():
-    acc, gyr, t = session(spread_poses())
+    acc, gyr, t, _ = session(spread_poses())
     r = orient.calibrate_imu(acc=acc, gyr=gyr, t_s=t, units="acc=counts,gyr=counts", init_rest=8)
     assert isinstance(r, orient.ImuCalibration) and r.poses >= 14 and r.joint
     np.testing.assert_allclose(r.accel_sensitivity, ACC_SCALE, rtol=1e-3)
@@ -229,16 +235,39 @@ def test_imu_recovers_scale_and_bias():
     assert "[gyroscope]" not in r.to_calibration().to_toml()
 
 
+def test_mag_align_finds_the_rotation_to_the_accelerometer():
+    # Still poses with a magnetometer turned 2° about z against the accelerometer, in a
+    # field of 50 µT dipping 60°, distorted by hard and soft iron.
+    acc, gyr, t, rots = session(spread_poses(), hold_s=4.0)
+    f, w = physical(acc, gyr)
+    dip = np.radians(60.0)
+    field = 50.0 * np.array([np.cos(dip), 0.0, -np.sin(dip)])  # earth frame, z up
+    body = np.einsum("kji,j->ki", rots, field)  # Rᵀ field, as gravity
+    mis = rotation(np.array([0.0, 0.0, 1.0]), np.radians(2.0))
+    mag = (body @ mis.T) @ SOFT.T + HARD
+    r = orient.calibrate_mag(mag=mag, acc=f, gyr=w, t_s=t, align=True)
+    a = r.alignment
+    assert a is not None and a["samples"] >= 200
+    assert abs(a["angle_deg"] - 2.0) < 0.2 and abs(a["dip_deg"] - 60.0) < 0.2, a
+    assert a["residual_after"] < a["residual_before"]
+    assert r.report_lines[-1].startswith("alignment to the accelerometer: rotation ")
+    assert orient.calibrate_mag(mag=mag).alignment is None
+    # An accelerometer that never holds still: refused, saying what to record.
+    shaking = [0.0, 0.0, G] + np.random.default_rng(0).normal(0, 3, f.shape)
+    with pytest.raises(orient.CalibrationError, match="needs the sensor held still"):
+        orient.calibrate_mag(mag=mag, acc=shaking, t_s=t, align=True)
+
+
 def test_imu_refusals_say_what_to_record():
     # Poses about one axis only: their gravity directions lie on a circle.
     about_x = [rotation(np.array([1.0, 0, 0]), a) for a in np.linspace(0, 2.5, 6)]
-    acc, gyr, t = session(about_x)
+    acc, gyr, t, _ = session(about_x)
     kw = dict(t_s=t, units="acc=counts,gyr=counts", init_rest=8)
     with pytest.raises(orient.CalibrationError, match="only 6 distinct orientations") as e:
         orient.calibrate_imu(acc=acc, gyr=gyr, **kw)
     assert e.value.kind == "insufficient_data"
     assert "collect at least 9 well-spread poses: every axis up and down" in str(e.value)
-    acc, gyr, t = session(spread_poses())
+    acc, gyr, t, _ = session(spread_poses())
     with pytest.raises(orient.CalibrationError, match="moves at t = 10.0 s, within the initial rest"):
         orient.calibrate_imu(acc=acc, gyr=gyr, t_s=t, units="acc=counts,gyr=counts", init_rest=15)
     with pytest.raises(orient.CalibrationError, match="longer than the recording"):

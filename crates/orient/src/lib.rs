@@ -6,8 +6,12 @@
 //!   [`fuse_samples`] (samples in memory); the filter by name with [`FilterChoice`] or
 //!   [`FuseOptions::filter`], EKF settings by their `--set` names ([`FuseOptions::settings`]).
 //! - **Scoring** — [`Score`]: the BROAD metrics against a reference orientation.
-//! - **Calibration** — [`calib`] (mag ellipsoid, multi-position sessions, Allan deviation,
-//!   the magnetometer delay), the calibration file [`CalFile`] and its model [`ImuModel`].
+//! - **Calibration** — [`calibrate`]: `orient calibrate mag|imu|allan|timing` as functions
+//!   ([`calibrate::calibrate_mag`], [`calibrate::calibrate_imu`], [`calibrate::allan`],
+//!   [`calibrate::mag_delay`]) with the report the command prints and the file it writes;
+//!   the fits themselves in [`calib`] (mag ellipsoid, multi-position sessions, Allan
+//!   deviation, the magnetometer delay); the calibration file [`CalFile`] and its model
+//!   [`ImuModel`].
 //! - **Input** — [`InputSpec`] and [`LogReader`]; the device protocol decoder is [`protocol`].
 //!
 //! Conventions: quaternions (w, x, y, z), Hamilton, sensor-to-earth; Euler angles Z-Y-X (yaw,
