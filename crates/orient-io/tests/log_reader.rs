@@ -344,3 +344,118 @@ fn classic_mac_line_ends() {
     assert_names(&r.next().unwrap().unwrap_err(), 4, Some("acc_z"));
     assert!(r.next().is_none());
 }
+
+/// A stream that hands out at most `step` bytes per read: every line end and CR falls on a
+/// read boundary somewhere.
+struct Trickle {
+    data: Vec<u8>,
+    at: usize,
+    step: usize,
+}
+
+impl std::io::Read for Trickle {
+    fn read(&mut self, buf: &mut [u8]) -> std::io::Result<usize> {
+        let n = self.step.min(buf.len()).min(self.data.len() - self.at);
+        buf[..n].copy_from_slice(&self.data[self.at..self.at + n]);
+        self.at += n;
+        Ok(n)
+    }
+}
+
+/// A row as read: the record and its raw `note` field, or the error message.
+type Row = Result<(Record, Option<String>), String>;
+
+/// Every row of `data` (read `step` bytes at a time) as the iterator gives it, and as
+/// `read_into` gives it into one reused record.
+fn both_ways(data: &[u8], step: usize) -> [Vec<Row>; 2] {
+    let open = || {
+        let t = Trickle {
+            data: data.to_vec(),
+            at: 0,
+            step,
+        };
+        LogReader::from_reader(t, "t.csv", &ReadOptions::default()).unwrap()
+    };
+    let note = |r: &Record| r.get("note").map(str::to_string);
+    let iterated = open()
+        .map(|r| r.map(|r| (r.clone(), note(&r))).map_err(|e| e.to_string()))
+        .collect();
+    let mut reader = open();
+    let mut rec = Record::default();
+    let mut reused = Vec::new();
+    while let Some(r) = reader.read_into(&mut rec) {
+        reused.push(
+            r.map(|()| (rec.clone(), note(&rec)))
+                .map_err(|e| e.to_string()),
+        );
+    }
+    [iterated, reused]
+}
+
+#[test]
+fn read_into_gives_the_rows_and_errors_of_the_iterator_at_any_read_size() {
+    let lf = "t_s,gyr_x,gyr_y,gyr_z,acc_x,acc_y,acc_z,mag_x,mag_y,mag_z,ref_qw,ref_qx,ref_qy,ref_qz,movement,note\n\
+              0.0,-0.001064651,0.002131047,0.007457792,-0.2361874,-0.3298109,9.899695,0.2226069,15.82182,-38.33789,0.9997339,-0.0194924,0.01225045,-0.001444285,0,a\n\
+              0.01,1,2,3,4,5,6,,,,nan,nan,nan,nan,1,\"b, quoted\"\n\
+              \n\
+              0.02,1,2,x,4,5,6,1,2,3,1,0,0,0,TRUE,c\n\
+              0.03,1,2,3,4,5,6,1,2,3,1,0,0,0,yes,d\n\
+              0.04,1,2,3,4,5,6,1,2,3,1,0,0,0\n\
+              0.04,1,2,3,4,5,6,1,2,3,1,0,0,0,0.0,e\n\
+              0.05, 1 ,2,3,4,5,6,1,2,3,0,0,0,0,1,f\n\
+              0.06,1e-3,+2,3.,.4,5,6,1,2,3,2,0,0,0,False,g\n";
+    let crlf = lf.replace('\n', "\r\n");
+    let cr = lf.replace('\n', "\r");
+    let reference = both_ways(lf.as_bytes(), 1 << 16);
+    let [it, reused] = &reference;
+    assert_eq!(it, reused);
+    assert_eq!(it.len(), 8, "{it:#?}");
+    assert_eq!(it[1].as_ref().unwrap().1.as_deref(), Some("b, quoted"));
+    for (row, text) in [
+        (2, "t.csv line 5, column `gyr_z`"),
+        (3, "line 6, column `movement`"),
+        (4, "line 7: 14 fields, the header has 16"),
+        (6, "line 9, columns `ref_qw"),
+    ] {
+        let e = it[row].as_ref().unwrap_err();
+        assert!(e.contains(text), "{e}");
+    }
+    let last = it[7].as_ref().unwrap();
+    assert_eq!(last.0.line, 10);
+    assert_eq!(last.0.sample.gyr.x, 1e-3);
+    assert_eq!(last.0.sample.acc.x, 0.4);
+    assert_eq!(last.0.movement, Some(false));
+    for text in [lf, crlf.as_str(), cr.as_str()] {
+        for step in [1, 2, 3, 7, 64, 1 << 16] {
+            assert_eq!(both_ways(text.as_bytes(), step), reference, "step {step}");
+        }
+    }
+}
+
+#[test]
+fn a_line_longer_than_the_cap_is_an_error_with_its_line_at_any_read_size() {
+    let max = orient_io::log::reader::MAX_LINE_BYTES;
+    for (len, step) in [
+        (max, 1 << 16),
+        (max + 1, 1 << 16),
+        (max + 1, 4093),
+        (max, 4093),
+    ] {
+        let mut data = format!("{HEAD}0,0,0,0,0,0,0\n").into_bytes();
+        data.extend(std::iter::repeat_n(b'1', len));
+        data.extend_from_slice(b"\r\n0.1,0,0,0,0,0,0\n");
+        let t = Trickle { data, at: 0, step };
+        let r = LogReader::from_reader(t, "t.csv", &ReadOptions::default()).unwrap();
+        let rows: Vec<_> = r.collect();
+        assert!(rows[0].is_ok());
+        let e = rows[1].as_ref().unwrap_err();
+        if len > max {
+            assert!(matches!(e, LogError::LineTooLong { line: 3, .. }), "{e}");
+            assert_eq!(rows.len(), 2);
+        } else {
+            // A line of exactly the cap is read (and is one field, not seven).
+            assert!(matches!(e, LogError::FieldCount { line: 3, .. }), "{e}");
+            assert_eq!(rows.len(), 3);
+        }
+    }
+}

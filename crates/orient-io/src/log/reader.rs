@@ -405,22 +405,68 @@ impl LogReader {
         self.collect()
     }
 
-    fn next_record(&mut self) -> Result<Option<Record>, LogError> {
+    /// Reads the next data row into `rec`, reusing its buffers: the same rows and the same
+    /// errors as the iterator ([`Iterator::next`]), without allocating per row. `None` at the
+    /// end (and after an error that is not a [row error](LogError::is_row_error)); after an
+    /// error `rec` holds no valid row.
+    ///
+    /// ```
+    /// use orient_io::log::{LogReader, ReadOptions, Record};
+    /// let csv = "t_s,gyr_x,gyr_y,gyr_z,acc_x,acc_y,acc_z,label\n0,0,0,0,0,0,9.8,a\n0.01,0,0,0,0,0,9.8,b\n";
+    /// let mut r = LogReader::from_reader(csv.as_bytes(), "mem.csv", &ReadOptions::default())?;
+    /// let mut rec = Record::default();
+    /// let mut labels = Vec::new();
+    /// while let Some(row) = r.read_into(&mut rec) {
+    ///     row?;
+    ///     labels.push(rec.get("label").unwrap().to_string());
+    /// }
+    /// assert_eq!(labels, ["a", "b"]);
+    /// assert_eq!(rec.line, 3);
+    /// # Ok::<(), orient_io::log::LogError>(())
+    /// ```
+    pub fn read_into(&mut self, rec: &mut Record) -> Option<Result<(), LogError>> {
+        if self.done {
+            return None;
+        }
+        match self.next_record(rec) {
+            Ok(true) => Some(Ok(())),
+            Ok(false) => {
+                self.done = true;
+                None
+            }
+            Err(e) => {
+                if !e.is_row_error() {
+                    self.done = true;
+                }
+                Some(Err(e))
+            }
+        }
+    }
+
+    fn next_record(&mut self, rec: &mut Record) -> Result<bool, LogError> {
         let csv = match &mut self.source {
             Source::Csv(csv) => csv,
             Source::Bag(rows) => {
                 let Some(r) = rows.next() else {
-                    return Ok(None);
+                    return Ok(false);
                 };
-                return Ok(Some(self.bag_record(r)));
+                *rec = self.bag_record(r);
+                return Ok(true);
             }
         };
-        let mut fields = StringRecord::with_capacity(160, self.columns.header.len());
+        // The field buffers of the previous row, if `rec` has them, else new ones.
+        let (columns, mut fields) = match rec.take_fields() {
+            Some((c, f)) if Arc::ptr_eq(&c, &self.columns) => (c, f),
+            _ => (
+                self.columns.clone(),
+                StringRecord::with_capacity(160, self.columns.header.len()),
+            ),
+        };
         let got = csv
             .read_record(&mut fields)
             .map_err(|e| csv_error(&self.path, e, self.offset, &self.columns.header))?;
         if !got {
-            return Ok(None);
+            return Ok(false);
         }
         // Every row ends with exactly one LF (see `LineEnds`), so the reader's
         // position after a row is the start of the next line. (The row's own start position
@@ -428,8 +474,9 @@ impl LogReader {
         let line = csv.position().line().saturating_sub(1) + self.offset;
         let index = self.rows;
         self.rows += 1;
-        let rec = self.parse(line, index, &fields)?;
-        Ok(Some(rec.with_fields(self.columns.clone(), fields)))
+        *rec = self.parse(line, index, &fields)?;
+        rec.set_fields(columns, fields);
+        Ok(true)
     }
 
     /// A row of a bag (its stamps were checked to increase by [`crate::bag`]).
@@ -580,19 +627,8 @@ impl Iterator for LogReader {
         if self.done {
             return None;
         }
-        match self.next_record() {
-            Ok(Some(r)) => Some(Ok(r)),
-            Ok(None) => {
-                self.done = true;
-                None
-            }
-            Err(e) => {
-                if !e.is_row_error() {
-                    self.done = true;
-                }
-                Some(Err(e))
-            }
-        }
+        let mut rec = Record::default();
+        Some(self.read_into(&mut rec)?.map(|()| rec))
     }
 }
 
@@ -605,8 +641,14 @@ struct FieldParser<'a> {
 }
 
 impl FieldParser<'_> {
+    /// The trimmed text of field `i` (`str::trim`, at once for a field that begins and ends
+    /// with a printable ASCII character, as numbers do).
     fn text(&self, i: usize) -> &str {
-        self.f.get(i).unwrap_or("").trim()
+        let s = self.f.get(i).unwrap_or("");
+        match (s.as_bytes().first(), s.as_bytes().last()) {
+            (Some(a), Some(b)) if a.is_ascii_graphic() && b.is_ascii_graphic() => s,
+            _ => s.trim(),
+        }
     }
 
     fn number(&self, i: usize) -> Result<Option<f64>, LogError> {
@@ -614,7 +656,7 @@ impl FieldParser<'_> {
         if s.is_empty() {
             return Ok(None);
         }
-        s.parse::<f64>()
+        crate::num::parse_f64(s)
             .map(Some)
             .map_err(|_| LogError::NonNumeric {
                 path: self.path.to_path_buf(),
@@ -648,16 +690,20 @@ impl FieldParser<'_> {
 
     fn flag(&self, i: usize) -> Result<Option<bool>, LogError> {
         let s = self.text(i);
-        match s.to_ascii_lowercase().as_str() {
-            "" | "nan" => Ok(None),
-            "0" | "0.0" | "false" => Ok(Some(false)),
-            "1" | "1.0" | "true" => Ok(Some(true)),
-            _ => Err(LogError::BadFlag {
+        let is = |names: &[&str]| names.iter().any(|n| s.eq_ignore_ascii_case(n));
+        if is(&["", "nan"]) {
+            Ok(None)
+        } else if is(&["0", "0.0", "false"]) {
+            Ok(Some(false))
+        } else if is(&["1", "1.0", "true"]) {
+            Ok(Some(true))
+        } else {
+            Err(LogError::BadFlag {
                 path: self.path.to_path_buf(),
                 line: self.line,
                 column: self.header[i].clone(),
                 value: s.to_string(),
-            }),
+            })
         }
     }
 
@@ -724,22 +770,46 @@ impl<R: Read> LineEnds<R> {
         }
     }
 
-    /// Counts the emitted bytes `out` into the line lengths; an error past the cap.
-    fn count(&mut self, out: &[u8]) -> std::io::Result<()> {
-        for &b in out {
-            if b == b'\n' {
-                self.line += 1;
-                self.line_bytes = 0;
-            } else {
-                self.line_bytes += 1;
-                if self.line_bytes > MAX_LINE_BYTES {
-                    self.done = true;
-                    return Err(std::io::Error::new(
-                        std::io::ErrorKind::InvalidData,
-                        LineTooLong { line: self.line },
-                    ));
+    /// Turns CRLF and a lone CR into LF in place (the output is never longer than the
+    /// input); returns the length of the output.
+    fn normalise(&mut self, buf: &mut [u8]) -> usize {
+        let mut w = 0;
+        for r in 0..buf.len() {
+            let b = buf[r];
+            match b {
+                b'\r' => {
+                    buf[w] = b'\n';
+                    w += 1;
+                    self.after_cr = true;
+                }
+                b'\n' if self.after_cr => self.after_cr = false,
+                _ => {
+                    buf[w] = b;
+                    w += 1;
+                    self.after_cr = false;
                 }
             }
+        }
+        w
+    }
+
+    /// Counts the emitted bytes `out` into the line lengths; an error past the cap.
+    fn count(&mut self, out: &[u8]) -> std::io::Result<()> {
+        let mut start = 0;
+        for end in memchr::memchr_iter(b'\n', out).chain([out.len()]) {
+            self.line_bytes += end - start;
+            if self.line_bytes > MAX_LINE_BYTES {
+                self.done = true;
+                return Err(std::io::Error::new(
+                    std::io::ErrorKind::InvalidData,
+                    LineTooLong { line: self.line },
+                ));
+            }
+            if end < out.len() {
+                self.line += 1;
+                self.line_bytes = 0;
+            }
+            start = end + 1;
         }
         Ok(())
     }
@@ -764,24 +834,12 @@ impl<R: Read> Read for LineEnds<R> {
                 }
                 return Ok(0);
             }
-            // In place: the output is never longer than the input.
-            let mut w = 0;
-            for r in 0..n {
-                let b = buf[r];
-                match b {
-                    b'\r' => {
-                        buf[w] = b'\n';
-                        w += 1;
-                        self.after_cr = true;
-                    }
-                    b'\n' if self.after_cr => self.after_cr = false,
-                    _ => {
-                        buf[w] = b;
-                        w += 1;
-                        self.after_cr = false;
-                    }
-                }
-            }
+            // Most files have no CR at all: their bytes pass as they are.
+            let w = if !self.after_cr && memchr::memchr(b'\r', &buf[..n]).is_none() {
+                n
+            } else {
+                self.normalise(&mut buf[..n])
+            };
             if w > 0 {
                 self.last = buf[w - 1];
                 self.count(&buf[..w])?;

@@ -2,7 +2,7 @@
 
 use super::columns::Columns;
 use csv::StringRecord;
-use orient_core::{ImuSample, UnitQuaternion};
+use orient_core::{ImuSample, UnitQuaternion, Vector3};
 use std::sync::Arc;
 
 /// One data row: the IMU sample in SI units (or raw units for `counts`/`norm` columns), the
@@ -23,6 +23,14 @@ pub struct Record {
     fields: Option<(Arc<Columns>, StringRecord)>,
 }
 
+/// An empty record (time 0, zero rates and acceleration, line 0) for
+/// [`super::LogReader::read_into`] to fill.
+impl Default for Record {
+    fn default() -> Self {
+        Self::new(0, ImuSample::new(0.0, Vector3::zeros(), Vector3::zeros()))
+    }
+}
+
 impl Record {
     /// A record without reference, flag or raw fields (e.g. for [`super::LogWriter::write`]).
     pub fn new(line: u64, sample: ImuSample<f64>) -> Self {
@@ -35,9 +43,13 @@ impl Record {
         }
     }
 
-    pub(crate) fn with_fields(mut self, columns: Arc<Columns>, fields: StringRecord) -> Self {
+    pub(crate) fn set_fields(&mut self, columns: Arc<Columns>, fields: StringRecord) {
         self.fields = Some((columns, fields));
-        self
+    }
+
+    /// The raw fields, taken out for [`super::LogReader::read_into`] to reuse their buffers.
+    pub(crate) fn take_fields(&mut self) -> Option<(Arc<Columns>, StringRecord)> {
+        self.fields.take()
     }
 
     /// The raw text of the field under header `name` (exact after trimming, else
