@@ -17,7 +17,7 @@ use orient_core::models::ImuModel;
 use orient_core::{ImuSample, UnitQuaternion, Vector3};
 use orient_filters::ekf::{Ekf, EkfSettings};
 use orient_filters::smoother::RtsSmoother;
-use orient_io::log::LogReader;
+use orient_io::log::{LogReader, Record};
 use std::path::{Path, PathBuf};
 
 /// What to fuse with: the filter, the frames, and what to use of the input.
@@ -351,19 +351,22 @@ impl LogFuse {
         let aid = self.fuser.aid_frame;
         let smooth = self.fuser.opts.smooth;
         let cal_path = self.cal.clone().unwrap_or_default();
-        for rec in self.reader.by_ref() {
-            let rec = rec?;
+        // One record, its buffers reused row after row.
+        let mut row = Record::default();
+        while let Some(read) = self.reader.read_into(&mut row) {
+            read?;
+            let rec = &row;
             let fix = |rec| match aid {
                 Some(from) => velocity_fix(rec, from, frame, &self.input),
                 None => Ok(None),
             };
             // The same order of checks as always: a smoothed run reads the velocity first.
-            let velocity = if smooth { fix(&rec)? } else { None };
+            let velocity = if smooth { fix(rec)? } else { None };
             let sample = match self.model.as_ref() {
-                Some(m) => correct_checked(m, &rec, &self.input, &cal_path)?,
+                Some(m) => correct_checked(m, rec, &self.input, &cal_path)?,
                 None => rec.sample,
             };
-            let velocity = if smooth { velocity } else { fix(&rec)? };
+            let velocity = if smooth { velocity } else { fix(rec)? };
             self.fuser
                 .push(&sample, velocity, rec.ref_q, rec.movement, sink)?;
             tick();

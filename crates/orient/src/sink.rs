@@ -81,64 +81,100 @@ pub fn header(frame: EarthFrame) -> Vec<String> {
 
 /// Writes estimates as CSV rows of [`header`], atomically (the file appears complete on
 /// [`EstimateSink::finish`], or not at all). Numbers are written in full (shortest text that
-/// reads back to the same `f64`).
+/// reads back to the same `f64`, exactly as `{:?}` writes it: [`orient_io::num::push_f64`]).
+///
+/// A row is formatted straight into one reused buffer that goes to the file every
+/// [`CsvEstimateWriter::CHUNK`] bytes: no allocation per row or field, and no quoting pass (a
+/// number, an empty field or a flag never needs quotes; the header is written by the CSV
+/// writer, which quotes a name where CSV requires it).
 pub struct CsvEstimateWriter {
-    csv: csv::Writer<AtomicFile>,
+    file: AtomicFile,
     path: PathBuf,
-    row: Vec<String>,
+    buf: Vec<u8>,
 }
 
 impl CsvEstimateWriter {
+    /// The rows are written to the file in pieces of about this many bytes.
+    pub const CHUNK: usize = 1 << 16;
+
     /// Creates the output (temporary until [`CsvEstimateWriter::finish`]).
     pub fn create(path: &Path, frame: EarthFrame) -> Result<Self> {
         let file = AtomicFile::create(path)
             .with_context(|| format!("cannot create {}", path.display()))?;
-        let mut csv = csv::Writer::from_writer(file);
-        csv.write_record(header(frame))
+        let mut head = csv::Writer::from_writer(Vec::new());
+        head.write_record(header(frame))
             .with_context(|| format!("cannot write {}", path.display()))?;
+        let head = head
+            .into_inner()
+            .map_err(|e| anyhow::anyhow!("cannot write {}: {}", path.display(), e.error()))?;
+        let mut buf = Vec::with_capacity(Self::CHUNK + 1024);
+        buf.extend_from_slice(&head);
         Ok(Self {
-            csv,
+            file,
             path: path.to_path_buf(),
-            row: Vec::with_capacity(32),
+            buf,
         })
     }
 
+    /// Writes out the buffer.
+    fn flush_buf(&mut self) -> Result<()> {
+        use std::io::Write;
+        self.file
+            .write_all(&self.buf)
+            .with_context(|| format!("cannot write {}", self.path.display()))?;
+        self.buf.clear();
+        Ok(())
+    }
+
     /// Completes the file.
-    pub fn finish(self) -> Result<()> {
-        let file = self
-            .csv
-            .into_inner()
-            .map_err(|e| anyhow::anyhow!("cannot write {}: {}", self.path.display(), e.error()))?;
-        file.commit()
+    pub fn finish(mut self) -> Result<()> {
+        self.flush_buf()?;
+        self.file
+            .commit()
             .with_context(|| format!("cannot write {}", self.path.display()))
+    }
+}
+
+/// Appends `,` and each value (an empty field for each of `n` values when `None`).
+fn push_fields(b: &mut Vec<u8>, values: Option<impl IntoIterator<Item = f64>>, n: usize) {
+    match values {
+        Some(vs) => {
+            for v in vs {
+                b.push(b',');
+                orient_io::num::push_f64(b, v);
+            }
+        }
+        None => b.extend(std::iter::repeat_n(b',', n)),
     }
 }
 
 impl EstimateSink for CsvEstimateWriter {
     fn write(&mut self, t_s: f64, e: &Estimate<f64>, _sample: &ImuSample<f64>) -> Result<()> {
-        let r = &mut self.row;
-        r.clear();
-        let num = |v: f64| format!("{v:?}");
-        r.push(num(t_s));
-        r.extend(quat_to_wxyz(&e.q).map(num));
-        let eu = Euler::from_quaternion(&e.q).to_degrees();
-        r.extend(eu.map(num));
-        match e.sigma_rpy {
-            Some(s) => r.extend(s.iter().map(|v| num(v.to_degrees()))),
-            None => r.extend(std::iter::repeat_n(String::new(), 3)),
+        let b = &mut self.buf;
+        orient_io::num::push_f64(b, t_s);
+        push_fields(b, Some(quat_to_wxyz(&e.q)), 4);
+        push_fields(b, Some(Euler::from_quaternion(&e.q).to_degrees()), 3);
+        let deg = |v: orient_core::Vector3<f64>| v.map(f64::to_degrees);
+        push_fields(
+            b,
+            e.sigma_rpy.map(deg).as_ref().map(|v| v.iter().copied()),
+            3,
+        );
+        push_fields(
+            b,
+            e.gyro_bias.map(deg).as_ref().map(|v| v.iter().copied()),
+            3,
+        );
+        push_fields(b, Some(e.lin_acc_body.iter().copied()), 3);
+        push_fields(b, Some(e.lin_acc_earth.iter().copied()), 3);
+        for f in flag_values(e) {
+            b.extend_from_slice(if f { b",1" } else { b",0" });
         }
-        match e.gyro_bias {
-            Some(b) => r.extend(b.iter().map(|v| num(v.to_degrees()))),
-            None => r.extend(std::iter::repeat_n(String::new(), 3)),
+        b.push(b'\n');
+        if b.len() >= Self::CHUNK {
+            self.flush_buf()?;
         }
-        r.extend(e.lin_acc_body.iter().map(|v| num(*v)));
-        r.extend(e.lin_acc_earth.iter().map(|v| num(*v)));
-        for b in flag_values(e) {
-            r.push(if b { "1" } else { "0" }.into());
-        }
-        self.csv
-            .write_record(&*r)
-            .with_context(|| format!("cannot write {}", self.path.display()))
+        Ok(())
     }
 
     fn finish(self: Box<Self>) -> Result<()> {
