@@ -100,7 +100,17 @@ pub struct AtomicFile {
     target: PathBuf,
     tmp: Option<PathBuf>,
     file: Option<File>,
+    /// Bytes written, and how many of them were handed to the disk early ([`WRITEBACK`]).
+    written: u64,
+    handed: u64,
 }
+
+/// A temporary file hands what it holds to the disk every this many bytes (Linux
+/// `sync_file_range(2)` with `SYNC_FILE_RANGE_WRITE`: the writeback starts and the call
+/// returns; nothing waits for it). The disk then writes while the program computes, and the
+/// `fsync` of [`AtomicFile::commit`] waits only for the last piece instead of the whole file
+/// (for the 400 MB of `orient fuse` on a million rows, most of a second on this machine).
+pub const WRITEBACK: u64 = 8 << 20;
 
 impl AtomicFile {
     /// Creates the temporary file `.<name>.<pid>.<n>.tmp` beside `target`.
@@ -132,6 +142,8 @@ impl AtomicFile {
                     target,
                     tmp: None,
                     file: Some(file),
+                    written: 0,
+                    handed: 0,
                 });
             }
         }
@@ -165,6 +177,8 @@ impl AtomicFile {
             target,
             tmp: Some(tmp),
             file: Some(file),
+            written: 0,
+            handed: 0,
         })
     }
 
@@ -210,13 +224,41 @@ impl AtomicFile {
     }
 }
 
+impl AtomicFile {
+    /// Starts the writeback of what was written since the last time, once that is at least
+    /// [`WRITEBACK`] bytes (a temporary file on Linux; elsewhere, and for a stream, nothing).
+    fn hand_to_disk(&mut self) {
+        if self.written - self.handed < WRITEBACK || self.tmp.is_none() {
+            return;
+        }
+        #[cfg(target_os = "linux")]
+        if let Some(f) = &self.file {
+            use std::os::fd::AsRawFd;
+            let (from, len) = (self.handed, self.written - self.handed);
+            if let (Ok(from), Ok(len)) = (i64::try_from(from), i64::try_from(len)) {
+                // SAFETY: the descriptor is open (owned by `f`); the call only starts the
+                // writeback of that byte range. Its result is a hint's: ignored (the
+                // `fsync` of `commit` reports any error).
+                unsafe {
+                    libc::sync_file_range(f.as_raw_fd(), from, len, libc::SYNC_FILE_RANGE_WRITE);
+                }
+            }
+        }
+        self.handed = self.written;
+    }
+}
+
 impl Write for AtomicFile {
     fn write(&mut self, buf: &[u8]) -> io::Result<usize> {
         // (`file` is `None` only after `commit`.)
-        self.file
+        let n = self
+            .file
             .as_mut()
             .ok_or_else(|| io::Error::other("already committed"))?
-            .write(buf)
+            .write(buf)?;
+        self.written += n as u64;
+        self.hand_to_disk();
+        Ok(n)
     }
     fn flush(&mut self) -> io::Result<()> {
         self.file.as_mut().map_or(Ok(()), |f| f.flush())
@@ -254,6 +296,30 @@ mod tests {
         // No temporary files left behind.
         assert_eq!(std::fs::read_dir(dir.path()).unwrap().count(), 1);
         assert!(AtomicFile::create(dir.path().join("missing/x")).is_err());
+    }
+
+    /// A file of several [`WRITEBACK`] pieces (handed to the disk early on Linux) commits
+    /// whole, and an abandoned one still leaves nothing.
+    #[test]
+    fn large_files_commit_whole() {
+        let dir = tempfile::tempdir().unwrap();
+        let p = dir.path().join("big.bin");
+        let piece: Vec<u8> = (0..=255u8).cycle().take(1 << 20).collect();
+        let pieces = (2 * WRITEBACK as usize).div_ceil(piece.len()) + 1;
+        let mut f = AtomicFile::create(&p).unwrap();
+        for _ in 0..pieces {
+            f.write_all(&piece).unwrap();
+        }
+        drop(f);
+        assert_eq!(std::fs::read_dir(dir.path()).unwrap().count(), 0);
+        let mut f = AtomicFile::create(&p).unwrap();
+        for _ in 0..pieces {
+            f.write_all(&piece).unwrap();
+        }
+        f.commit().unwrap();
+        let back = std::fs::read(&p).unwrap();
+        assert_eq!(back.len(), pieces * piece.len());
+        assert!(back.chunks(piece.len()).all(|c| c == piece));
     }
 
     #[test]
