@@ -171,13 +171,20 @@ fn relayout(out: &mut Vec<u8>, text: &[u8], v: f64) {
 /// ```
 #[inline]
 pub fn parse_f64(s: &str) -> Result<f64, std::num::ParseFloatError> {
-    match parse_plain(s.as_bytes()) {
+    match parse_decimal(s) {
         Some(v) => Ok(v),
         None => s.parse(),
     }
 }
 
-/// The fast path of [`parse_f64`]: `None` where it does not apply.
+/// The fast path of [`parse_f64`] alone: the value of a plain decimal (always finite), `None`
+/// for any other text, which `str::parse` may still read (`1e-3`, `nan`, `+1`).
+#[inline]
+pub fn parse_decimal(s: &str) -> Option<f64> {
+    parse_plain(s.as_bytes())
+}
+
+#[inline]
 fn parse_plain(b: &[u8]) -> Option<f64> {
     /// The powers of ten exact in an `f64`.
     const POW10: [f64; 23] = [

@@ -668,6 +668,16 @@ impl FieldParser<'_> {
 
     /// A value that must be present and finite.
     fn required(&self, i: usize) -> Result<f64, LogError> {
+        // A plain decimal (the usual field) is finite: no further check.
+        match crate::num::parse_decimal(self.text(i)) {
+            Some(v) => Ok(v),
+            None => self.required_other(i),
+        }
+    }
+
+    /// [`Self::required`] for any other text (empty, NaN, exponents, an error).
+    #[cold]
+    fn required_other(&self, i: usize) -> Result<f64, LogError> {
         match self.number(i)? {
             None => Err(LogError::EmptyField {
                 path: self.path.to_path_buf(),
@@ -681,6 +691,15 @@ impl FieldParser<'_> {
 
     /// A value that may be empty or NaN (→ `None`) but not infinite.
     fn optional(&self, i: usize) -> Result<Option<f64>, LogError> {
+        match crate::num::parse_decimal(self.text(i)) {
+            Some(v) => Ok(Some(v)),
+            None => self.optional_other(i),
+        }
+    }
+
+    /// [`Self::optional`] for any other text.
+    #[cold]
+    fn optional_other(&self, i: usize) -> Result<Option<f64>, LogError> {
         match self.number(i)? {
             Some(v) if v.is_nan() => Ok(None),
             Some(v) if v.is_infinite() => Err(self.not_finite(i)),
