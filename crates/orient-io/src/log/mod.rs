@@ -42,6 +42,7 @@ pub mod gaps;
 pub mod options;
 pub mod reader;
 pub mod record;
+mod rows;
 pub mod summary;
 pub mod units;
 pub mod writer;

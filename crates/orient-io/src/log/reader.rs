@@ -5,9 +5,9 @@ use super::error::LogError;
 use super::gaps::{Gap, GapDetector};
 use super::options::ReadOptions;
 use super::record::Record;
+use super::rows::{Fields, RowError, Rows};
 use super::units::{ColumnUnit, LogUnits};
 use crate::bag::{BagFormat, BagLog, BagRow};
-use csv::StringRecord;
 use orient_core::nalgebra::Quaternion;
 use orient_core::{ImuSample, UnitQuaternion, Vector3};
 use std::fs::File;
@@ -57,7 +57,7 @@ pub struct LogReader {
 /// Where the rows come from.
 enum Source {
     /// A CSV stream.
-    Csv(csv::Reader<Box<dyn Read + Send>>),
+    Csv(Box<Rows>),
     /// The rows of a robot recording, decoded on open ([`crate::bag`]).
     Bag(std::vec::IntoIter<BagRow>),
 }
@@ -254,16 +254,13 @@ impl LogReader {
             .map(|l| String::from_utf8_lossy(l).trim_end().to_string())
             .collect();
         let rest: Vec<u8> = lines[header_at..].concat();
-        let chained: Box<dyn Read + Send> = Box::new(Cursor::new(rest).chain(input));
-        let mut csv = csv::ReaderBuilder::new()
-            .has_headers(false)
-            .flexible(true)
-            .from_reader(chained);
+        let chained: Box<dyn BufRead + Send> = Box::new(Cursor::new(rest).chain(input));
+        let mut csv = Box::new(Rows::new(chained));
         let offset = header_at as u64;
-        let mut head = StringRecord::new();
+        let mut head = Fields::default();
         let got = csv
-            .read_record(&mut head)
-            .map_err(|e| csv_error(&path, e, offset, &[]))?;
+            .read(&mut head)
+            .map_err(|e| row_error(&path, e, offset, &[]))?;
         if !got {
             return Err(LogError::Empty { path });
         }
@@ -459,19 +456,19 @@ impl LogReader {
             Some((c, f)) if Arc::ptr_eq(&c, &self.columns) => (c, f),
             _ => (
                 self.columns.clone(),
-                StringRecord::with_capacity(160, self.columns.header.len()),
+                Fields::with_capacity(160, self.columns.header.len()),
             ),
         };
         let got = csv
-            .read_record(&mut fields)
-            .map_err(|e| csv_error(&self.path, e, self.offset, &self.columns.header))?;
+            .read(&mut fields)
+            .map_err(|e| row_error(&self.path, e, self.offset, &self.columns.header))?;
         if !got {
             return Ok(false);
         }
         // Every row ends with exactly one LF (see `LineEnds`), so the reader's
         // position after a row is the start of the next line. (The row's own start position
         // would count blank lines skipped before it.)
-        let line = csv.position().line().saturating_sub(1) + self.offset;
+        let line = csv.line().saturating_sub(1) + self.offset;
         let index = self.rows;
         self.rows += 1;
         *rec = self.parse(line, index, &fields)?;
@@ -500,7 +497,7 @@ impl LogReader {
         )
     }
 
-    fn parse(&mut self, line: u64, index: u64, f: &StringRecord) -> Result<Record, LogError> {
+    fn parse(&mut self, line: u64, index: u64, f: &Fields) -> Result<Record, LogError> {
         let cols = &*self.columns;
         if f.len() != cols.header.len() {
             return Err(LogError::FieldCount {
@@ -637,7 +634,7 @@ struct FieldParser<'a> {
     path: &'a Path,
     line: u64,
     header: &'a [String],
-    f: &'a StringRecord,
+    f: &'a Fields,
 }
 
 impl FieldParser<'_> {
@@ -912,29 +909,23 @@ fn read_error(path: &Path, source: std::io::Error) -> LogError {
     }
 }
 
-/// A CSV-layer error with its line (and for text that is not UTF-8, its column, named by
+/// A record-layer error with its line (and for text that is not UTF-8, its column, named by
 /// `header` where known).
-fn csv_error(path: &Path, e: csv::Error, offset: u64, header: &[String]) -> LogError {
-    let line = e.position().map_or(0, |p| p.line() + offset);
-    match e.into_kind() {
-        csv::ErrorKind::Io(source) => read_error(path, source),
-        csv::ErrorKind::Utf8 { pos, err } => {
-            let line = pos.map_or(line, |p| p.line() + offset);
-            let field = err.field();
-            LogError::NotUtf8 {
-                path: path.to_path_buf(),
-                line,
-                column: match header.get(field) {
-                    Some(h) => format!("`{h}`"),
-                    None => format!("{}", field + 1),
-                },
-                byte: err.valid_up_to() + 1,
-            }
-        }
-        kind => LogError::Csv {
-            path: path.to_path_buf(),
+fn row_error(path: &Path, e: RowError, offset: u64, header: &[String]) -> LogError {
+    match e {
+        RowError::Io(source) => read_error(path, source),
+        RowError::Utf8 {
             line,
-            message: format!("{kind:?}"),
+            field,
+            valid_up_to,
+        } => LogError::NotUtf8 {
+            path: path.to_path_buf(),
+            line: line + offset,
+            column: match header.get(field) {
+                Some(h) => format!("`{h}`"),
+                None => format!("{}", field + 1),
+            },
+            byte: valid_up_to + 1,
         },
     }
 }

@@ -1,7 +1,7 @@
 //! One row of a log, converted.
 
 use super::columns::Columns;
-use csv::StringRecord;
+use super::rows::Fields;
 use orient_core::{ImuSample, UnitQuaternion, Vector3};
 use std::sync::Arc;
 
@@ -20,7 +20,7 @@ pub struct Record {
     pub ref_q: Option<UnitQuaternion<f64>>,
     /// Movement flag (BROAD: 1 = the sample counts in the error metrics).
     pub movement: Option<bool>,
-    fields: Option<(Arc<Columns>, StringRecord)>,
+    fields: Option<(Arc<Columns>, Fields)>,
 }
 
 /// An empty record (time 0, zero rates and acceleration, line 0) for
@@ -43,12 +43,12 @@ impl Record {
         }
     }
 
-    pub(crate) fn set_fields(&mut self, columns: Arc<Columns>, fields: StringRecord) {
+    pub(crate) fn set_fields(&mut self, columns: Arc<Columns>, fields: Fields) {
         self.fields = Some((columns, fields));
     }
 
     /// The raw fields, taken out for [`super::LogReader::read_into`] to reuse their buffers.
-    pub(crate) fn take_fields(&mut self) -> Option<(Arc<Columns>, StringRecord)> {
+    pub(crate) fn take_fields(&mut self) -> Option<(Arc<Columns>, Fields)> {
         self.fields.take()
     }
 
