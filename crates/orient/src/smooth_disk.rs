@@ -130,17 +130,16 @@ impl DiskSmoother {
         let mut settings: EkfSettings = *ekf.settings();
         let frame = settings.frame;
         settings.mag_delay_s = ekf.mag_delay_s();
-        let mut file = samples
+        let file = samples
             .into_inner()
             .map_err(|e| e.into_error())
             .with_context(|| io_context("write"))?;
         let mut src = FileSource {
-            file: file.try_clone().with_context(|| io_context("read"))?,
+            file,
             n,
             bytes: Vec::new(),
         };
-        let est_file = tempfile::tempfile().with_context(|| io_context("create"))?;
-        let mut est = est_file.try_clone().with_context(|| io_context("create"))?;
+        let mut est = tempfile::tempfile().with_context(|| io_context("create"))?;
         let mut bytes = Vec::new();
         smooth_segmented(settings, &aids, &mut src, SEGMENT, |a, out| {
             bytes.clear();
@@ -154,9 +153,9 @@ impl DiskSmoother {
                 .with_context(|| io_context("write"))
         })?;
         // Both files from the start, in order.
+        let mut file = src.file;
         file.seek(SeekFrom::Start(0))
             .with_context(|| io_context("read"))?;
-        let mut est = est_file;
         est.seek(SeekFrom::Start(0))
             .with_context(|| io_context("read"))?;
         let mut xs = BufReader::with_capacity(1 << 20, file);
