@@ -354,24 +354,38 @@ impl Columns {
             self.grow();
         }
         let (i, c) = (self.rows, self.cap);
-        let deg3 = |v: Option<Vector3<f64>>| match v {
+        let deg = |v: Option<Vector3<f64>>| match v {
             Some(v) => [v.x.to_degrees(), v.y.to_degrees(), v.z.to_degrees()],
             None => [f64::NAN; 3],
         };
-        let f = &mut self.f;
-        f[i].write(t_s);
-        let put = |f: &mut [std::mem::MaybeUninit<f64>], at: usize, v: &[f64]| {
-            for (o, x) in f[at..at + v.len()].iter_mut().zip(v) {
-                o.write(*x);
+        let q = quat_to_wxyz(&e.q);
+        let (s, b) = (deg(e.sigma_rpy), deg(e.gyro_bias));
+        let (l, m) = (&e.lin_acc_body, &e.lin_acc_earth);
+        let row: [(usize, [f64; 3]); 4] = [
+            (BLOCK[2], s),
+            (BLOCK[3], b),
+            (BLOCK[4], [l.x, l.y, l.z]),
+            (BLOCK[5], [m.x, m.y, m.z]),
+        ];
+        let flags = flag_values(e);
+        let (f, fl) = (self.f.as_mut_ptr(), self.flags.as_mut_ptr());
+        // SAFETY: `i < c` (the room was made above), and `f` holds `FLOATS` blocks of `c` rows:
+        // the block of column k starts at `BLOCK[k] * c` and row i of a column of width w
+        // ends at `BLOCK[k] * c + w * (i + 1) ≤ BLOCK[k] * c + w * c`, inside the block; `fl`
+        // holds one block of `c` per flag. Every write stays inside the vectors.
+        unsafe {
+            (*f.add(i)).write(t_s);
+            for (k, v) in q.into_iter().enumerate() {
+                (*f.add(c + 4 * i + k)).write(v);
             }
-        };
-        put(f, c + 4 * i, &quat_to_wxyz(&e.q));
-        put(f, BLOCK[2] * c + 3 * i, &deg3(e.sigma_rpy));
-        put(f, BLOCK[3] * c + 3 * i, &deg3(e.gyro_bias));
-        put(f, BLOCK[4] * c + 3 * i, e.lin_acc_body.as_slice());
-        put(f, BLOCK[5] * c + 3 * i, e.lin_acc_earth.as_slice());
-        for (k, b) in flag_values(e).into_iter().enumerate() {
-            self.flags[k * c + i].write(b);
+            for (block, v) in row {
+                for (k, x) in v.into_iter().enumerate() {
+                    (*f.add(block * c + 3 * i + k)).write(x);
+                }
+            }
+            for (k, v) in flags.into_iter().enumerate() {
+                (*fl.add(k * c + i)).write(v);
+            }
         }
         self.rows += 1;
     }
@@ -556,13 +570,13 @@ fn fuse<'py>(
         let mut out = Columns::with_capacity(n);
         for i in 0..n {
             let s = rows.sample(i);
-            let s = match (&model, &cal_path) {
+            match (&model, &cal_path) {
                 (Some(md), Some(p)) => {
-                    orient::input::correct_sample_checked(md, &s, &format!("row {i}"), p)?
+                    let c = orient::input::correct_sample_checked(md, &s, &format!("row {i}"), p)?;
+                    fuser.push(&c, None, None, None, &mut out)?
                 }
-                _ => s,
-            };
-            fuser.push(&s, None, None, None, &mut out)?;
+                _ => fuser.push(&s, None, None, None, &mut out)?,
+            }
         }
         let report = fuser.finish(&mut out, "the arrays")?;
         Ok((out, report))
