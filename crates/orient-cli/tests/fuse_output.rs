@@ -30,8 +30,9 @@ fn fuse_csv_on_the_bundled_excerpt_is_unchanged() {
         (&["--frame", "enu"], 6_722_448, 0xd6a0_a2b8_d789_89bf),
         (
             &["--frame", "enu", "--smooth"],
-            6_741_196,
-            0x8914_ca36_3717_b711,
+            // Session 6: the smoother's forward pass has the Bayesian heading update.
+            6_739_837,
+            0x2c95_542f_a14f_5ddc,
         ),
         (&["--filter", "madgwick"], 4_814_595, 0x426e_dee3_2a85_f356),
     ];

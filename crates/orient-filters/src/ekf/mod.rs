@@ -367,6 +367,9 @@ impl<T: Real> Default for StepRecord<T> {
 #[derive(Clone, Debug)]
 pub struct Ekf<T: Real> {
     settings: EkfSettings,
+    /// The heading update corrects every state with the Kalman gain (the Bayesian update the
+    /// RTS smoother needs, [`Self::for_smoothing`]) instead of the heading alone.
+    full_heading_gain: bool,
     p: Params<T>,
     q: UnitQuaternion<T>,
     /// `R(q)` of the last returned estimate (computed for the output anyway): the transition
@@ -434,6 +437,7 @@ impl<T: Real> Ekf<T> {
         let p = Params::new(&settings);
         Self {
             settings,
+            full_heading_gain: false,
             p,
             q: UnitQuaternion::identity(),
             rot: Matrix3::identity(),
@@ -575,6 +579,26 @@ impl<T: Real> Ekf<T> {
         }
         self.aid_acc
             .and_then(|(until, a)| (t_s <= until).then_some(a))
+    }
+
+    /// The forward filter of the RTS smoother ([`crate::smoother`]): as [`Self::new`], but the
+    /// magnetometer's heading update corrects every state with the Kalman gain `P h / S` (tilt
+    /// and gyro bias too) and shrinks the covariance by `P h hᵀ P / S`.
+    ///
+    /// The causal filter keeps the gain on the heading alone, so that a field error can
+    /// neither tilt the attitude nor teach the bias; its Joseph-form covariance is then that of
+    /// a suboptimal estimator, which *grows* in some directions at every heading update
+    /// (`P − P⁺ = k (e₂ vᵀ + v e₂ᵀ) − S k² e₂ e₂ᵀ` is indefinite when the heading is correlated
+    /// with the tilt or the bias). The RTS recursion assumes every update is Bayesian
+    /// (`P⁺ ≤ P⁻`, H. E. Rauch, F. Tung, C. T. Striebel, AIAA J. 3(8), 1965): on the projected
+    /// updates its backward pass widened the heading covariance far beyond the forward one
+    /// (14° against 3° on a smartphone held flat) and never carried the field's heading into
+    /// the vertical gyro bias, which the accelerometer cannot see when that axis is vertical.
+    pub fn for_smoothing(settings: EkfSettings) -> Self {
+        Self {
+            full_heading_gain: true,
+            ..Self::new(settings)
+        }
     }
 
     /// Processes one sample and also fills `record` with what the smoother needs.
@@ -1371,7 +1395,7 @@ impl<T: Real> Ekf<T> {
                 }
             }
             let v2 = cov_times_heading_h(&self.cov, h[0], h[1]);
-            return self.apply_heading(&h, &v2, h.dot(&v2) + var, r);
+            return self.apply_heading(&v2, h.dot(&v2) + var, r);
         } else if r * r <= p.mag_gate2 * s {
             self.mag_innov_reject_s = T::zero();
             self.mag_innov_recovering = false;
@@ -1384,7 +1408,7 @@ impl<T: Real> Ekf<T> {
         if !(s > T::zero()) {
             s = var;
         }
-        self.apply_heading(&h, &v, s, r)
+        self.apply_heading(&v, s, r)
     }
 
     /// Online estimate of the magnetometer's delay behind the gyro from an accepted heading
@@ -1418,22 +1442,38 @@ impl<T: Real> Ekf<T> {
             (self.mag_delay_var + prior * dt_mag / self.p.mag_delay_window).min(prior);
     }
 
-    /// Rank-one Joseph-form update with the gain projected on the heading component:
-    /// `K = k e₂`, `P ← P − K vᵀ − v Kᵀ + S K Kᵀ` with `v = P h`.
-    fn apply_heading(&mut self, _h: &Vec6<T>, v: &Vec6<T>, s: T, r: T) -> bool {
+    /// Rank-one heading update with `v = P h`. Causal filter: the gain projected on the heading
+    /// component, `K = k e₂`, Joseph form `P ← P − K vᵀ − v Kᵀ + S K Kᵀ`. Smoother's forward
+    /// pass ([`Self::for_smoothing`]): the Kalman gain `K = v / S`, `P ← P − v vᵀ / S`.
+    fn apply_heading(&mut self, v: &Vec6<T>, s: T, r: T) -> bool {
         if !(s > T::zero()) {
             return true;
         }
-        let k2 = v[2] / s;
-        for j in 0..6 {
-            self.cov[(2, j)] -= k2 * v[j];
-        }
-        for i in 0..6 {
-            self.cov[(i, 2)] -= k2 * v[i];
-        }
-        self.cov[(2, 2)] += s * k2 * k2;
         let mut dx = Vec6::zeros();
-        dx[2] = k2 * r;
+        if self.full_heading_gain {
+            let inv = T::one() / s;
+            let p = &mut self.cov.data.0; // column-major: p[j][i] = P(i, j)
+            for j in 0..6 {
+                for i in 0..=j {
+                    let x = p[j][i] - v[i] * v[j] * inv;
+                    p[j][i] = x;
+                    p[i][j] = x;
+                }
+            }
+            for i in 0..6 {
+                dx[i] = v[i] * inv * r;
+            }
+        } else {
+            let k2 = v[2] / s;
+            for j in 0..6 {
+                self.cov[(2, j)] -= k2 * v[j];
+            }
+            for i in 0..6 {
+                self.cov[(i, 2)] -= k2 * v[i];
+            }
+            self.cov[(2, 2)] += s * k2 * k2;
+            dx[2] = k2 * r;
+        }
         self.inject(&dx);
         true
     }
@@ -1578,7 +1618,9 @@ impl<T: Real> OrientationFilter<T> for Ekf<T> {
     }
 
     fn reset(&mut self) {
+        let full = self.full_heading_gain;
         *self = Self::new(self.settings);
+        self.full_heading_gain = full;
     }
 }
 

@@ -313,7 +313,10 @@ impl EkfSettings {
     /// [`Self::OFFLINE_MAG_CONSISTENCY_GAIN`] (smoothed means, BROAD / smartphones): 0.01 gives
     /// 1.77 / 6.31, 0.03 gives 1.90 / 5.22, 0.05 gives 1.99 / 5.21, 0.1 gives 2.08 / 5.66.
     /// BROAD alone would choose 0.01 (held-out smartphones 6.31), the smartphones 0.05
-    /// (held-out BROAD 1.99); 0.03 lies between, where both are good. Default 0.03.
+    /// (held-out BROAD 1.99); 0.03 lies between, where both are good. Rechecked with the
+    /// smoother's Bayesian forward pass ([`super::Ekf::for_smoothing`]): 0.0075 / 0.015 / 0.03 /
+    /// 0.06 / 0.12 give 1.71 / 1.73 / 1.75 / 1.79 / 1.87 and 4.08 / 3.97 / 3.89 / 3.91 / 4.07.
+    /// Default 0.03.
     pub const OFFLINE_GYRO_BIAS_RW_DPS_RT_S: f64 = 0.03;
 
     /// Magnetometer heading noise density of [`Self::offline_with_frame`], °/√Hz.
@@ -325,7 +328,9 @@ impl EkfSettings {
     /// 1.6 / 3.2 are 2.13 / 2.06 / 2.01 / 1.97 / 1.96 / 1.97 on BROAD and 5.39 / 5.26 / 5.20 /
     /// 5.23 / 5.35 / 5.57 on the smartphones; every held-out folder, BROAD kind, phone model
     /// and motion chooses 0.2–1.6 from the rest, 0.4 or 0.8 in 15 of 17 cases
-    /// (`scripts/logo.py --smooth`). Default 0.6, between the two.
+    /// (`scripts/logo.py --smooth`). Rechecked with the smoother's Bayesian forward pass
+    /// ([`super::Ekf::for_smoothing`]): 0.15 / 0.3 / 0.6 / 1.2 / 2.4 give 1.89 / 1.80 / 1.75 /
+    /// 1.71 / 1.73 and 3.89 / 3.83 / 3.89 / 4.01 / 4.30. Default 0.6, between the two.
     pub const OFFLINE_MAG_CONSISTENCY_GAIN: f64 = 0.6;
 
     /// The default settings without magnetometer (6D).
