@@ -31,8 +31,8 @@ fn fuse_csv_on_the_bundled_excerpt_is_unchanged() {
         (
             &["--frame", "enu", "--smooth"],
             // Session 6: the smoother's forward pass has the Bayesian heading update.
-            6_739_837,
-            0x2c95_542f_a14f_5ddc,
+            6_738_062,
+            0x89a8_8f88_ac2d_a499,
         ),
         (&["--filter", "madgwick"], 4_814_595, 0x426e_dee3_2a85_f356),
     ];

@@ -551,7 +551,9 @@ mod tests {
         let settings = EkfSettings::default();
         let mut f = Ekf::<T>::new(settings);
         let forward: Vec<_> = samples.iter().map(|s| f.update(s)).collect();
+        // The smoother's own defaults, as `orient fuse --smooth` runs it, and the causal ones.
         let smoothed = smooth(EkfSettings::offline_with_frame(settings.frame), &samples);
+        let smoothed_causal = smooth(settings, &samples);
         assert_eq!(smoothed.len(), samples.len());
         let rms = |est: &[Estimate<T>]| {
             let (mut h, mut i) = (0.0, 0.0);
@@ -565,6 +567,11 @@ mod tests {
         };
         let (fh, fi) = rms(&forward);
         let (sh, si) = rms(&smoothed);
+        let (ch, ci) = rms(&smoothed_causal);
+        assert!(
+            ci < fi && ch < fh,
+            "amp {acc_amp}: forward {fh:.3}/{fi:.3}°, smoothed with the causal settings {ch:.3}/{ci:.3}°"
+        );
 
         assert!(
             si < fi && sh < fh,
@@ -583,25 +590,14 @@ mod tests {
 
     #[test]
     fn smoother_beats_filter_f64() {
-        smoother_beats_filter::<f64>(0.1);
+        for amp in [0.1, 1.0] {
+            smoother_beats_filter::<f64>(amp);
+        }
     }
 
     #[test]
     fn smoother_beats_filter_f32() {
-        smoother_beats_filter::<f32>(0.1);
-    }
-
-    /// Known limitation, kept visible: with hand-like linear accelerations of 1 m/s² (at
-    /// 2–5 rad/s, all the time) and a perfect field, the smoother is worse than the forward
-    /// filter (heading 2.08° against 1.60°, tilt 1.09° against 0.62°) since its forward pass
-    /// lets the heading update correct the tilt and the bias ([`Ekf::for_smoothing`]); with
-    /// the consistency weighting of the accelerometer off, that pass is better than the causal
-    /// one. At 0.1 m/s² the smoother wins on both. On the real logs (BROAD, the smartphones)
-    /// it is better on average and against offline VQF on every folder.
-    #[test]
-    #[ignore = "known limitation of the smoother under sustained hand-like accelerations"]
-    fn smoother_beats_filter_under_hand_accelerations() {
-        smoother_beats_filter::<f64>(1.0);
+        smoother_beats_filter::<f32>(1.0);
     }
 
     #[test]

@@ -370,6 +370,10 @@ pub struct Ekf<T: Real> {
     /// The heading update corrects every state with the Kalman gain (the Bayesian update the
     /// RTS smoother needs, [`Self::for_smoothing`]) instead of the heading alone.
     full_heading_gain: bool,
+    /// With [`Self::full_heading_gain`]: the start of the attitude had a floor on its tilt
+    /// variance, so the heading variance is reset when that start ends (see
+    /// [`Self::for_smoothing`]).
+    heading_reset_after_start: bool,
     p: Params<T>,
     q: UnitQuaternion<T>,
     /// `R(q)` of the last returned estimate (computed for the output anyway): the transition
@@ -438,6 +442,7 @@ impl<T: Real> Ekf<T> {
         Self {
             settings,
             full_heading_gain: false,
+            heading_reset_after_start: false,
             p,
             q: UnitQuaternion::identity(),
             rot: Matrix3::identity(),
@@ -594,6 +599,17 @@ impl<T: Real> Ekf<T> {
     /// updates its backward pass widened the heading covariance far beyond the forward one
     /// (14° against 3° on a smartphone held flat) and never carried the field's heading into
     /// the vertical gyro bias, which the accelerometer cannot see when that axis is vertical.
+    ///
+    /// A start in motion is the exception. There the tilt variance is held at a floor for one
+    /// low-pass time constant (the low-pass has not averaged the motion yet), and the heading
+    /// came from one field sample taken with that wrong tilt. Every re-inflation of the floor
+    /// drops the tilt–heading correlation, so each heading update would again read the
+    /// heading's share of the tilt error as fresh information. In a simulation with 1 m/s² of
+    /// hand-like acceleration, the heading ended the start 7° off with σ 0.6°, and the full
+    /// gain then moved the tilt by 4°. So during that start the heading update keeps the
+    /// heading-only gain. When the start ends, the heading variance goes back to its initial
+    /// value without correlations, and the smoother's chain starts again there
+    /// ([`StepRecord::starts_here`]): the first pass after the start is Bayesian.
     pub fn for_smoothing(settings: EkfSettings) -> Self {
         Self {
             full_heading_gain: true,
@@ -895,8 +911,27 @@ impl<T: Real> Ekf<T> {
             self.t_last_mag = s.t_s;
             if !self.heading_initialised {
                 self.align_heading(&mag);
-            } else if !self.update_heading(&mag, &wxm, &omega, dt_mag, settle) {
-                flags.mag_disturbed = true;
+            } else {
+                if self.full_heading_gain
+                    && self.heading_reset_after_start
+                    && !(self.start_motion_var > T::zero())
+                {
+                    // The start is over (see `for_smoothing`): the heading keeps its value,
+                    // its variance goes back to the initial one, without correlations, and
+                    // the smoother's chain starts again here.
+                    self.heading_reset_after_start = false;
+                    for j in 0..6 {
+                        self.cov[(2, j)] = T::zero();
+                        self.cov[(j, 2)] = T::zero();
+                    }
+                    self.cov[(2, 2)] = self.p.init_heading_var;
+                    if let Some(r) = rec.as_deref_mut() {
+                        r.starts_here = true;
+                    }
+                }
+                if !self.update_heading(&mag, &wxm, &omega, dt_mag, settle) {
+                    flags.mag_disturbed = true;
+                }
             }
         }
 
@@ -969,6 +1004,7 @@ impl<T: Real> Ekf<T> {
         self.bias = Vector3::zeros();
         self.cov = Mat6::zeros();
         self.start_motion_var = self.start_tilt_var(s) - self.p.init_tilt_var;
+        self.heading_reset_after_start = self.start_motion_var > T::zero();
         self.cov[(0, 0)] = self.p.init_tilt_var + self.start_motion_var;
         self.cov[(1, 1)] = self.cov[(0, 0)];
         self.cov[(2, 2)] = if heading {
@@ -1026,6 +1062,7 @@ impl<T: Real> Ekf<T> {
             }
         }
         self.start_motion_var = self.start_tilt_var(s) - self.p.init_tilt_var;
+        self.heading_reset_after_start = self.start_motion_var > T::zero();
         self.cov[(0, 0)] = self.p.init_tilt_var + self.start_motion_var;
         self.cov[(1, 1)] = self.cov[(0, 0)];
         self.cov[(2, 2)] = if heading {
@@ -1450,7 +1487,9 @@ impl<T: Real> Ekf<T> {
             return true;
         }
         let mut dx = Vec6::zeros();
-        if self.full_heading_gain {
+        // During a start in motion (the tilt variance held at a floor) the smoother's pass
+        // keeps the heading-only gain too (see `for_smoothing`).
+        if self.full_heading_gain && !(self.start_motion_var > T::zero()) {
             let inv = T::one() / s;
             let p = &mut self.cov.data.0; // column-major: p[j][i] = P(i, j)
             for j in 0..6 {

@@ -315,8 +315,9 @@ impl EkfSettings {
     /// BROAD alone would choose 0.01 (held-out smartphones 6.31), the smartphones 0.05
     /// (held-out BROAD 1.99); 0.03 lies between, where both are good. Rechecked with the
     /// smoother's Bayesian forward pass ([`super::Ekf::for_smoothing`]): 0.0075 / 0.015 / 0.03 /
-    /// 0.06 / 0.12 give 1.71 / 1.73 / 1.75 / 1.79 / 1.87 and 4.08 / 3.97 / 3.89 / 3.91 / 4.07.
-    /// Default 0.03.
+    /// 0.06 / 0.12 give 1.66 / 1.68 / 1.70 / 1.75 / 1.83 and 3.54 / 3.46 / 3.50 / 3.74 / 4.00;
+    /// 0.015 makes the worst smartphone trials worse (2.09× offline VQF, a heading consistency of
+    /// 71 %). Default 0.03.
     pub const OFFLINE_GYRO_BIAS_RW_DPS_RT_S: f64 = 0.03;
 
     /// Magnetometer heading noise density of [`Self::offline_with_frame`], °/√Hz.
@@ -329,8 +330,8 @@ impl EkfSettings {
     /// 5.23 / 5.35 / 5.57 on the smartphones; every held-out folder, BROAD kind, phone model
     /// and motion chooses 0.2–1.6 from the rest, 0.4 or 0.8 in 15 of 17 cases
     /// (`scripts/logo.py --smooth`). Rechecked with the smoother's Bayesian forward pass
-    /// ([`super::Ekf::for_smoothing`]): 0.15 / 0.3 / 0.6 / 1.2 / 2.4 give 1.89 / 1.80 / 1.75 /
-    /// 1.71 / 1.73 and 3.89 / 3.83 / 3.89 / 4.01 / 4.30. Default 0.6, between the two.
+    /// ([`super::Ekf::for_smoothing`]): 0.15 / 0.3 / 0.6 / 1.2 / 2.4 give 1.87 / 1.77 / 1.70 /
+    /// 1.65 / 1.65 and 3.69 / 3.56 / 3.50 / 3.60 / 3.91. Default 0.6, between the two.
     pub const OFFLINE_MAG_CONSISTENCY_GAIN: f64 = 0.6;
 
     /// The default settings without magnetometer (6D).
