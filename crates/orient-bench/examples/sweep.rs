@@ -183,7 +183,7 @@ fn main() {
             if per_trial {
                 for (t, r) in trials.iter().zip(&rs) {
                     println!(
-                        "    {:<44} {:>7.2} {:>7.2} {:>6.2} {:>6.1} {:>6.1} {:>6.1}",
+                        "    {:<44} {:>7.3} {:>7.3} {:>6.3} {:>6.1} {:>6.1} {:>6.1}",
                         t.name,
                         r.total,
                         r.heading,
