@@ -1149,69 +1149,84 @@ impl<T: Real> Ekf<T> {
 
     /// Tilt update from the horizontal components `r` of the filtered gravity direction:
     /// `r = [−s ε_y, s ε_x] + v` with `ε = δθ + J δb` (the lag model, `J = 0` when it is off)
-    /// and `s` the sign of the earth z axis pointing up. `beta` scales the gain on the bias (1: optimal); the Joseph form
-    /// `P ← (I − KH) P (I − KH)ᵀ + K R Kᵀ` keeps the covariance right for any gain.
-    /// `var` is the per-sample variance of each component.
+    /// and `s` the sign of the earth z axis pointing up. `beta` scales the gain on the bias
+    /// (1: optimal); the Joseph form `P ← (I − KH) P (I − KH)ᵀ + K R Kᵀ` keeps the covariance
+    /// right for any gain. `var` is the per-sample variance of each component.
+    ///
+    /// With `U = P Hᵀ`, `S = H U + R = L Lᵀ` (Cholesky) and `W = U L⁻ᵀ`, the optimal update is
+    /// `P ← P − W Wᵀ`, `δx = W L⁻¹ r` (G. J. Bierman, *Factorization Methods for Discrete
+    /// Sequential Estimation*, 1977, Ch. II): each element of `W Wᵀ` is the same two products
+    /// whichever triangle it is in, so the whole matrix is updated column by column (the
+    /// compiler vectorises the columns) and stays exactly symmetric.
     fn update_tilt(&mut self, r: &Vector2<T>, var: T, beta: T) {
         let s = self.p.up_s;
         let j = &self.lag_j.data.0; // j[c][r] = J(r, c)
         let p = &self.cov.data.0; // p[c][r] = P(r, c)
         // H = [[0, −s, 0, −s J₁ᵀ], [s, 0, 0, s J₀ᵀ]] (J₀, J₁ the rows of the lag matrix);
-        // U = P Hᵀ column by column, S = H U + R.
-        let mut u = [[T::zero(); 6]; 2];
+        // U = P Hᵀ from the columns of P, S = H U + R.
+        let (a0, a1, a2) = (j[0][1], j[1][1], j[2][1]);
+        let (b0, b1, b2) = (j[0][0], j[1][0], j[2][0]);
+        let mut u0 = [T::zero(); 6];
+        let mut u1 = [T::zero(); 6];
         for i in 0..6 {
-            let (mut u0, mut u1) = (p[1][i], p[0][i]);
-            for c in 0..3 {
-                u0 += p[3 + c][i] * j[c][1];
-                u1 += p[3 + c][i] * j[c][0];
-            }
-            u[0][i] = -s * u0;
-            u[1][i] = s * u1;
+            u0[i] = -s * (p[1][i] + p[3][i] * a0 + p[4][i] * a1 + p[5][i] * a2);
+            u1[i] = s * (p[0][i] + p[3][i] * b0 + p[4][i] * b1 + p[5][i] * b2);
         }
         let h_dot = |v: &[T; 6]| {
-            let (mut a, mut b) = (v[1], v[0]);
-            for c in 0..3 {
-                a += j[c][1] * v[3 + c];
-                b += j[c][0] * v[3 + c];
-            }
-            (-s * a, s * b)
+            (
+                -s * (v[1] + a0 * v[3] + a1 * v[4] + a2 * v[5]),
+                s * (v[0] + b0 * v[3] + b1 * v[4] + b2 * v[5]),
+            )
         };
-        let (s00, s01) = h_dot(&u[0]);
-        let (_, s11) = h_dot(&u[1]);
+        let (s00, s01) = h_dot(&u0);
+        let (_, s11) = h_dot(&u1);
         let (s00, s11) = (s00 + var, s11 + var);
-        let det = s00 * s11 - s01 * s01;
-        if !(det > T::zero()) {
+        if !(s00 > T::zero()) {
             return;
         }
-        let inv = T::one() / det;
-        let (i00, i01, i11) = (s11 * inv, -s01 * inv, s00 * inv);
+        let l00 = s00.sqrt();
+        let l10 = s01 / l00;
+        let d11 = s11 - l10 * l10;
+        if !(d11 > T::zero()) {
+            return;
+        }
+        let (i00, i11) = (T::one() / l00, T::one() / d11.sqrt());
         let pend: [T; 6] = self.pending.into();
         let (hp0, hp1) = h_dot(&pend);
-        let (r0, r1) = (r.x - hp0, r.y - hp1);
-        // K = U S⁻¹; the bias rows are scaled by beta (1: optimal). For that gain
-        // K' = D K, D = diag(1, 1, 1, β, β, β), the Joseph form
-        // P − K'Uᵀ − UK'ᵀ + K'SK'ᵀ is P − (DA + AD − DAD) with A = K Uᵀ = U S⁻¹ Uᵀ
-        // (symmetric, since K S = U): every element loses A, the bias–bias block
-        // β(2 − β) A.
-        let mut k = [[T::zero(); 6]; 2];
-        for i in 0..6 {
-            k[0][i] = u[0][i] * i00 + u[1][i] * i01;
-            k[1][i] = u[0][i] * i01 + u[1][i] * i11;
-        }
+        // e = L⁻¹ (r − H δx_pending); W = U L⁻ᵀ: w₀ = u₀ / l₀₀, w₁ = (u₁ − l₁₀ w₀) / l₁₁.
+        let e0 = (r.x - hp0) * i00;
+        let e1 = (r.y - hp1 - l10 * e0) * i11;
+        let mut w0 = [T::zero(); 6];
+        let mut w1 = [T::zero(); 6];
         let mut dx = Vec6::zeros();
         for i in 0..6 {
-            let d = k[0][i] * r0 + k[1][i] * r1;
-            dx[i] = if i >= 3 { d * beta } else { d };
+            w0[i] = u0[i] * i00;
+            w1[i] = (u1[i] - l10 * w0[i]) * i11;
+            dx[i] = w0[i] * e0 + w1[i] * e1;
         }
-        let cbb = beta * (T::c(2.0) - beta);
         let p = &mut self.cov.data.0;
-        for c in 0..6 {
-            for rr in 0..=c {
-                let a = k[0][rr] * u[0][c] + k[1][rr] * u[1][c];
-                let a = if rr >= 3 { a * cbb } else { a };
-                let v = p[c][rr] - a;
-                p[c][rr] = v;
-                p[rr][c] = v;
+        if beta == T::one() {
+            for c in 0..6 {
+                let (x0, x1) = (w0[c], w1[c]);
+                for rr in 0..6 {
+                    p[c][rr] -= w0[rr] * x0 + w1[rr] * x1;
+                }
+            }
+        } else {
+            // The bias rows of K = U S⁻¹ scaled by beta: for that gain K' = D K,
+            // D = diag(1, 1, 1, β, β, β), the Joseph form P − K'Uᵀ − UK'ᵀ + K'SK'ᵀ is
+            // P − (DA + AD − DAD) with A = W Wᵀ: every element loses A, the bias–bias block
+            // β(2 − β) A.
+            let cbb = beta * (T::c(2.0) - beta);
+            for c in 0..6 {
+                for rr in 0..6 {
+                    let a = w0[rr] * w0[c] + w1[rr] * w1[c];
+                    let a = if rr >= 3 && c >= 3 { a * cbb } else { a };
+                    p[c][rr] -= a;
+                }
+            }
+            for d in &mut dx.as_mut_slice()[3..] {
+                *d *= beta;
             }
         }
         self.inject(&dx);
