@@ -1069,33 +1069,39 @@ impl<T: Real> Ekf<T> {
     }
 
     /// `P ← Φ P Φᵀ + Q` with `Φ = [[I, −M], [0, I]]`, `M = R Δt`, in 3×3 blocks
-    /// `P = [[A, B], [Bᵀ, C]]`: `A ← A − M Bᵀ − B Mᵀ + M C Mᵀ + q_θ I`, `B ← B − M C`,
-    /// `C ← C + q_b I` (written out on the column arrays, the symmetric blocks once).
+    /// `P = [[A, B], [Bᵀ, C]]`: `B' = B − M C`, `A ← A − M Bᵀ − B Mᵀ + M C Mᵀ + q_θ I`, which is
+    /// `A − (M B'ᵀ + B Mᵀ) + q_θ I` (`M C Mᵀ = M (M C)ᵀ`, C symmetric: one symmetric product
+    /// instead of three), `C ← C + q_b I` (written out on the column arrays, the symmetric
+    /// blocks once).
     fn propagate_cov(&mut self, m: &Matrix3<T>, q_theta: T, q_bias: T) {
         let p = &mut self.cov.data.0; // column-major: p[j][i] = P(i, j)
         let m = &m.data.0; // m[j][i] = M(i, j)
-        // N = M C (C = P[3.., 3..]), X = M Bᵀ (B = P[..3, 3..], Bᵀ(k, j) = P(j, 3 + k)).
-        let mut n = [[T::zero(); 3]; 3]; // n[i][j] = N(i, j)
-        let mut x = [[T::zero(); 3]; 3];
-        for i in 0..3 {
-            for j in 0..3 {
-                let (mut nij, mut xij) = (T::zero(), T::zero());
+        // The old B: b[k][i] = B(i, k) = P(i, 3 + k).
+        let b = [
+            [p[3][0], p[3][1], p[3][2]],
+            [p[4][0], p[4][1], p[4][2]],
+            [p[5][0], p[5][1], p[5][2]],
+        ];
+        for j in 0..3 {
+            for i in 0..3 {
+                // (M C)(i, j) = Σ_k M(i, k) C(k, j)
+                let mut n = T::zero();
                 for k in 0..3 {
-                    nij += m[k][i] * p[3 + j][3 + k];
-                    xij += m[k][i] * p[3 + k][j];
+                    n += m[k][i] * p[3 + j][3 + k];
                 }
-                n[i][j] = nij;
-                x[i][j] = xij;
+                let v = b[j][i] - n;
+                p[3 + j][i] = v;
+                p[i][3 + j] = v;
             }
         }
         for i in 0..3 {
             for j in i..3 {
-                // (M C Mᵀ)(i, j) = Σ_k N(i, k) M(j, k)
-                let mut mcm = T::zero();
+                // (M B'ᵀ + B Mᵀ)(i, j) = Σ_k M(i, k) B'(j, k) + B(i, k) M(j, k)
+                let mut g = T::zero();
                 for k in 0..3 {
-                    mcm += n[i][k] * m[k][j];
+                    g += m[k][i] * p[3 + k][j] + b[k][i] * m[k][j];
                 }
-                let mut a = p[j][i] - x[i][j] - x[j][i] + mcm;
+                let mut a = p[j][i] - g;
                 if i == j {
                     a += q_theta;
                 }
@@ -1104,11 +1110,6 @@ impl<T: Real> Ekf<T> {
             }
         }
         for i in 0..3 {
-            for j in 0..3 {
-                let b = p[3 + j][i] - n[i][j];
-                p[3 + j][i] = b;
-                p[i][3 + j] = b;
-            }
             p[3 + i][3 + i] += q_bias;
         }
     }
