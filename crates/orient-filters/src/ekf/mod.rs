@@ -257,6 +257,14 @@ fn abs_angle<T: Real>(y: T, x: T) -> T {
     w
 }
 
+/// True when every element is finite, with one comparison: `x − x` is 0 for a finite `x` and
+/// NaN for an infinite or NaN one, and NaN propagates through the sum.
+#[inline]
+#[allow(clippy::eq_op)] // `x − x` is the test, not a mistake
+fn all_finite<T: Real>(v: &[T]) -> bool {
+    v.iter().fold(T::zero(), |acc, &x| acc + (x - x)) == T::zero()
+}
+
 /// Wraps an angle into `(-π, π]`.
 fn wrap_pi<T: Real>(a: T) -> T {
     let pi = T::pi();
@@ -600,7 +608,7 @@ impl<T: Real> Ekf<T> {
 
     fn step(&mut self, s: &ImuSample<T>, mut rec: Option<&mut StepRecord<T>>) -> Estimate<T> {
         let mut flags = FilterFlags::default();
-        let fin = |v: &Vector3<T>| v.iter().all(|x| x.is_finite());
+        let fin = |v: &Vector3<T>| all_finite(v.as_slice());
         if !(s.t_s.is_finite() && fin(&s.gyr) && fin(&s.acc)) {
             return self.unchanged(flags_rejected(flags), rec);
         }
@@ -879,8 +887,7 @@ impl<T: Real> Ekf<T> {
         flags.initialised = true;
         self.flush();
         self.sanitise_cov();
-        if !(self.q.coords.iter().all(|x| x.is_finite()) && self.bias.iter().all(|x| x.is_finite()))
-        {
+        if !(all_finite(self.q.coords.as_slice()) && fin(&self.bias)) {
             // Numerically lost (should not happen): start again from the next sample.
             self.reset();
             return self.unchanged(flags_rejected(FilterFlags::default()), rec);
@@ -1114,9 +1121,9 @@ impl<T: Real> Ekf<T> {
         }
     }
 
-    /// Adds a correction to the pending one.
+    /// Adds a correction to the pending one (unless it is not finite).
     fn inject(&mut self, dx: &Vec6<T>) {
-        if dx.iter().all(|x| x.is_finite()) {
+        if all_finite(dx.as_slice()) {
             self.pending += dx;
         }
     }
