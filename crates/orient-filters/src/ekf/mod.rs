@@ -1142,15 +1142,21 @@ impl<T: Real> Ekf<T> {
         self.q.renormalize_fast();
         self.m_lpf = rotate_small(&dth, &self.m_lpf);
         self.f_slow = rotate_small(&dth, &self.f_slow);
+        // (The first stage of the low-pass exists only with two stages.)
+        let two_stage = self.settings.acc_lpf_order >= 2;
         if self.settings.acc_lag_model {
             // The stored samples would have been rotated with the corrected bias: their lag
             // `J δb` shrinks with the bias error as if they had been integrated with the new
             // bias (keeps the measurement model `δθ + J δb` exact for a constant bias).
             self.f_lpf = rotate_small(&(dth + self.lag_j * db), &self.f_lpf);
-            self.f_lpf1 = rotate_small(&(dth + self.lag_j1 * db), &self.f_lpf1);
+            if two_stage {
+                self.f_lpf1 = rotate_small(&(dth + self.lag_j1 * db), &self.f_lpf1);
+            }
         } else {
             self.f_lpf = rotate_small(&dth, &self.f_lpf);
-            self.f_lpf1 = rotate_small(&dth, &self.f_lpf1);
+            if two_stage {
+                self.f_lpf1 = rotate_small(&dth, &self.f_lpf1);
+            }
         }
         self.bias += db;
     }
