@@ -433,7 +433,10 @@ pub struct Ekf<T: Real> {
     last_omega: Vector3<T>,
     /// Extra tilt variance of a start in motion (zero at rest), see [`Ekf::start_tilt_var`].
     start_motion_var: T,
-    last: Estimate<T>,
+    /// Specific force of the sample of the last estimate (`None` before the first): the
+    /// estimate of a rejected sample is rebuilt from it and the unchanged state, instead of
+    /// keeping a copy of every estimate.
+    last_acc: Option<Vector3<T>>,
 }
 
 impl<T: Real> Ekf<T> {
@@ -480,16 +483,7 @@ impl<T: Real> Ekf<T> {
             aid_acc: None,
             last_omega: Vector3::zeros(),
             start_motion_var: T::zero(),
-            last: Estimate {
-                q: UnitQuaternion::identity(),
-                frame: settings.frame,
-                sigma_rpy: None,
-                sigma_tilt_heading: None,
-                gyro_bias: None,
-                lin_acc_body: Vector3::zeros(),
-                lin_acc_earth: Vector3::zeros(),
-                flags: FilterFlags::default(),
-            },
+            last_acc: None,
         }
     }
 
@@ -910,10 +904,19 @@ impl<T: Real> Ekf<T> {
             r.phi_theta_b = Matrix3::zeros();
             r.starts_here = false;
         }
-        let mut e = self.last;
-        e.flags = flags;
-        self.last = e;
-        e
+        match self.last_acc {
+            Some(acc) => self.estimate(&acc, flags),
+            None => Estimate {
+                q: UnitQuaternion::identity(),
+                frame: self.settings.frame,
+                sigma_rpy: None,
+                sigma_tilt_heading: None,
+                gyro_bias: None,
+                lin_acc_body: Vector3::zeros(),
+                lin_acc_earth: Vector3::zeros(),
+                flags,
+            },
+        }
     }
 
     /// Tilt from the accelerometer, heading from the magnetometer (if any).
@@ -1492,15 +1495,22 @@ impl<T: Real> Ekf<T> {
 
     /// Builds the estimate of the current state.
     fn finish(&mut self, s: &ImuSample<T>, flags: FilterFlags) -> Estimate<T> {
-        let rot = self.q.to_rotation_matrix().into_inner();
-        self.rot = rot;
+        self.rot = self.q.to_rotation_matrix().into_inner();
+        self.last_acc = Some(s.acc);
+        self.estimate(&s.acc, flags)
+    }
+
+    /// The estimate of the current state (`rot` set by `finish`) for a sample of specific
+    /// force `acc`.
+    fn estimate(&self, acc: &Vector3<T>, flags: FilterFlags) -> Estimate<T> {
+        let rot = self.rot;
         let g_up = self.p.up * self.p.g;
-        let lin_earth = rot * s.acc - g_up;
+        let lin_earth = rot * acc - g_up;
         // Rᵀ(R a − g u) = a − g Rᵀu, and Rᵀu is the earth z row of R times the sign of up.
         let gs = self.p.g * self.p.up_s;
-        let lin_body = s.acc - Vector3::new(rot[(2, 0)], rot[(2, 1)], rot[(2, 2)]) * gs;
+        let lin_body = acc - Vector3::new(rot[(2, 0)], rot[(2, 1)], rot[(2, 2)]) * gs;
         let reported = reported_att_cov(&self.cov, self.p.floor_tilt_var, self.p.floor_heading_var);
-        let e = Estimate {
+        Estimate {
             q: self.q,
             frame: self.settings.frame,
             sigma_rpy: Some(sigma_rpy(&rot, &reported)),
@@ -1509,9 +1519,7 @@ impl<T: Real> Ekf<T> {
             lin_acc_body: lin_body,
             lin_acc_earth: lin_earth,
             flags,
-        };
-        self.last = e;
-        e
+        }
     }
 }
 
