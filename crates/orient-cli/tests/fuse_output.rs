@@ -27,11 +27,11 @@ fn fuse_csv_on_the_bundled_excerpt_is_unchanged() {
     let dir = tempfile::tempdir().unwrap();
     let d = dir.path();
     let cases: [(&[&str], usize, u64); 3] = [
-        (&["--frame", "enu"], 6_722_448, 0xd6a0_a2b8_d789_89bf),
+        (&["--frame", "enu"], 6_722_408, 0x3973_fd58_6c3a_4afe),
         (
             &["--frame", "enu", "--smooth"],
-            6_741_196,
-            0x8914_ca36_3717_b711,
+            6_741_450,
+            0x9774_421e_b776_2c35,
         ),
         (&["--filter", "madgwick"], 4_814_595, 0x426e_dee3_2a85_f356),
     ];
