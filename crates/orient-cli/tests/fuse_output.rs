@@ -27,12 +27,12 @@ fn fuse_csv_on_the_bundled_excerpt_is_unchanged() {
     let dir = tempfile::tempdir().unwrap();
     let d = dir.path();
     let cases: [(&[&str], usize, u64); 3] = [
-        (&["--frame", "enu"], 6_722_448, 0xd6a0_a2b8_d789_89bf),
+        (&["--frame", "enu"], 6_722_408, 0x3973_fd58_6c3a_4afe),
         (
             &["--frame", "enu", "--smooth"],
             // Session 6: the smoother's forward pass has the Bayesian heading update.
-            6_738_062,
-            0x89a8_8f88_ac2d_a499,
+            6_738_234,
+            0x65f3_2772_aa01_5b31,
         ),
         (&["--filter", "madgwick"], 4_814_595, 0x426e_dee3_2a85_f356),
     ];

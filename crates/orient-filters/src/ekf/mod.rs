@@ -257,6 +257,14 @@ fn abs_angle<T: Real>(y: T, x: T) -> T {
     w
 }
 
+/// True when every element is finite, with one comparison: `x − x` is 0 for a finite `x` and
+/// NaN for an infinite or NaN one, and NaN propagates through the sum.
+#[inline]
+#[allow(clippy::eq_op)] // `x − x` is the test, not a mistake
+fn all_finite<T: Real>(v: &[T]) -> bool {
+    v.iter().fold(T::zero(), |acc, &x| acc + (x - x)) == T::zero()
+}
+
 /// Wraps an angle into `(-π, π]`.
 fn wrap_pi<T: Real>(a: T) -> T {
     let pi = T::pi();
@@ -432,7 +440,10 @@ pub struct Ekf<T: Real> {
     last_omega: Vector3<T>,
     /// Extra tilt variance of a start in motion (zero at rest), see [`Ekf::start_tilt_var`].
     start_motion_var: T,
-    last: Estimate<T>,
+    /// Specific force of the sample of the last estimate (`None` before the first): the
+    /// estimate of a rejected sample is rebuilt from it and the unchanged state, instead of
+    /// keeping a copy of every estimate.
+    last_acc: Option<Vector3<T>>,
 }
 
 impl<T: Real> Ekf<T> {
@@ -481,16 +492,7 @@ impl<T: Real> Ekf<T> {
             aid_acc: None,
             last_omega: Vector3::zeros(),
             start_motion_var: T::zero(),
-            last: Estimate {
-                q: UnitQuaternion::identity(),
-                frame: settings.frame,
-                sigma_rpy: None,
-                sigma_tilt_heading: None,
-                gyro_bias: None,
-                lin_acc_body: Vector3::zeros(),
-                lin_acc_earth: Vector3::zeros(),
-                flags: FilterFlags::default(),
-            },
+            last_acc: None,
         }
     }
 
@@ -640,7 +642,7 @@ impl<T: Real> Ekf<T> {
 
     fn step(&mut self, s: &ImuSample<T>, mut rec: Option<&mut StepRecord<T>>) -> Estimate<T> {
         let mut flags = FilterFlags::default();
-        let fin = |v: &Vector3<T>| v.iter().all(|x| x.is_finite());
+        let fin = |v: &Vector3<T>| all_finite(v.as_slice());
         if !(s.t_s.is_finite() && fin(&s.gyr) && fin(&s.acc)) {
             return self.unchanged(flags_rejected(flags), rec);
         }
@@ -938,8 +940,7 @@ impl<T: Real> Ekf<T> {
         flags.initialised = true;
         self.flush();
         self.sanitise_cov();
-        if !(self.q.coords.iter().all(|x| x.is_finite()) && self.bias.iter().all(|x| x.is_finite()))
-        {
+        if !(all_finite(self.q.coords.as_slice()) && fin(&self.bias)) {
             // Numerically lost (should not happen): start again from the next sample.
             self.reset();
             return self.unchanged(flags_rejected(FilterFlags::default()), rec);
@@ -962,10 +963,19 @@ impl<T: Real> Ekf<T> {
             r.phi_theta_b = Matrix3::zeros();
             r.starts_here = false;
         }
-        let mut e = self.last;
-        e.flags = flags;
-        self.last = e;
-        e
+        match self.last_acc {
+            Some(acc) => self.estimate(&acc, flags),
+            None => Estimate {
+                q: UnitQuaternion::identity(),
+                frame: self.settings.frame,
+                sigma_rpy: None,
+                sigma_tilt_heading: None,
+                gyro_bias: None,
+                lin_acc_body: Vector3::zeros(),
+                lin_acc_earth: Vector3::zeros(),
+                flags,
+            },
+        }
     }
 
     /// Tilt from the accelerometer, heading from the magnetometer (if any).
@@ -1130,33 +1140,39 @@ impl<T: Real> Ekf<T> {
     }
 
     /// `P ← Φ P Φᵀ + Q` with `Φ = [[I, −M], [0, I]]`, `M = R Δt`, in 3×3 blocks
-    /// `P = [[A, B], [Bᵀ, C]]`: `A ← A − M Bᵀ − B Mᵀ + M C Mᵀ + q_θ I`, `B ← B − M C`,
-    /// `C ← C + q_b I` (written out on the column arrays, the symmetric blocks once).
+    /// `P = [[A, B], [Bᵀ, C]]`: `B' = B − M C`, `A ← A − M Bᵀ − B Mᵀ + M C Mᵀ + q_θ I`, which is
+    /// `A − (M B'ᵀ + B Mᵀ) + q_θ I` (`M C Mᵀ = M (M C)ᵀ`, C symmetric: one symmetric product
+    /// instead of three), `C ← C + q_b I` (written out on the column arrays, the symmetric
+    /// blocks once).
     fn propagate_cov(&mut self, m: &Matrix3<T>, q_theta: T, q_bias: T) {
         let p = &mut self.cov.data.0; // column-major: p[j][i] = P(i, j)
         let m = &m.data.0; // m[j][i] = M(i, j)
-        // N = M C (C = P[3.., 3..]), X = M Bᵀ (B = P[..3, 3..], Bᵀ(k, j) = P(j, 3 + k)).
-        let mut n = [[T::zero(); 3]; 3]; // n[i][j] = N(i, j)
-        let mut x = [[T::zero(); 3]; 3];
-        for i in 0..3 {
-            for j in 0..3 {
-                let (mut nij, mut xij) = (T::zero(), T::zero());
+        // The old B: b[k][i] = B(i, k) = P(i, 3 + k).
+        let b = [
+            [p[3][0], p[3][1], p[3][2]],
+            [p[4][0], p[4][1], p[4][2]],
+            [p[5][0], p[5][1], p[5][2]],
+        ];
+        for j in 0..3 {
+            for i in 0..3 {
+                // (M C)(i, j) = Σ_k M(i, k) C(k, j)
+                let mut n = T::zero();
                 for k in 0..3 {
-                    nij += m[k][i] * p[3 + j][3 + k];
-                    xij += m[k][i] * p[3 + k][j];
+                    n += m[k][i] * p[3 + j][3 + k];
                 }
-                n[i][j] = nij;
-                x[i][j] = xij;
+                let v = b[j][i] - n;
+                p[3 + j][i] = v;
+                p[i][3 + j] = v;
             }
         }
         for i in 0..3 {
             for j in i..3 {
-                // (M C Mᵀ)(i, j) = Σ_k N(i, k) M(j, k)
-                let mut mcm = T::zero();
+                // (M B'ᵀ + B Mᵀ)(i, j) = Σ_k M(i, k) B'(j, k) + B(i, k) M(j, k)
+                let mut g = T::zero();
                 for k in 0..3 {
-                    mcm += n[i][k] * m[k][j];
+                    g += m[k][i] * p[3 + k][j] + b[k][i] * m[k][j];
                 }
-                let mut a = p[j][i] - x[i][j] - x[j][i] + mcm;
+                let mut a = p[j][i] - g;
                 if i == j {
                     a += q_theta;
                 }
@@ -1165,18 +1181,13 @@ impl<T: Real> Ekf<T> {
             }
         }
         for i in 0..3 {
-            for j in 0..3 {
-                let b = p[3 + j][i] - n[i][j];
-                p[3 + j][i] = b;
-                p[i][3 + j] = b;
-            }
             p[3 + i][3 + i] += q_bias;
         }
     }
 
-    /// Adds a correction to the pending one.
+    /// Adds a correction to the pending one (unless it is not finite).
     fn inject(&mut self, dx: &Vec6<T>) {
-        if dx.iter().all(|x| x.is_finite()) {
+        if all_finite(dx.as_slice()) {
             self.pending += dx;
         }
     }
@@ -1195,84 +1206,105 @@ impl<T: Real> Ekf<T> {
         self.q.renormalize_fast();
         self.m_lpf = rotate_small(&dth, &self.m_lpf);
         self.f_slow = rotate_small(&dth, &self.f_slow);
+        // (The first stage of the low-pass exists only with two stages.)
+        let two_stage = self.settings.acc_lpf_order >= 2;
         if self.settings.acc_lag_model {
             // The stored samples would have been rotated with the corrected bias: their lag
             // `J δb` shrinks with the bias error as if they had been integrated with the new
             // bias (keeps the measurement model `δθ + J δb` exact for a constant bias).
             self.f_lpf = rotate_small(&(dth + self.lag_j * db), &self.f_lpf);
-            self.f_lpf1 = rotate_small(&(dth + self.lag_j1 * db), &self.f_lpf1);
+            if two_stage {
+                self.f_lpf1 = rotate_small(&(dth + self.lag_j1 * db), &self.f_lpf1);
+            }
         } else {
             self.f_lpf = rotate_small(&dth, &self.f_lpf);
-            self.f_lpf1 = rotate_small(&dth, &self.f_lpf1);
+            if two_stage {
+                self.f_lpf1 = rotate_small(&dth, &self.f_lpf1);
+            }
         }
         self.bias += db;
     }
 
     /// Tilt update from the horizontal components `r` of the filtered gravity direction:
     /// `r = [−s ε_y, s ε_x] + v` with `ε = δθ + J δb` (the lag model, `J = 0` when it is off)
-    /// and `s` the sign of the earth z axis pointing up. `beta` scales the gain on the bias (1: optimal); the Joseph form
-    /// `P ← (I − KH) P (I − KH)ᵀ + K R Kᵀ` keeps the covariance right for any gain.
-    /// `var` is the per-sample variance of each component.
+    /// and `s` the sign of the earth z axis pointing up. `beta` scales the gain on the bias
+    /// (1: optimal); the Joseph form `P ← (I − KH) P (I − KH)ᵀ + K R Kᵀ` keeps the covariance
+    /// right for any gain. `var` is the per-sample variance of each component.
+    ///
+    /// With `U = P Hᵀ`, `S = H U + R = L Lᵀ` (Cholesky) and `W = U L⁻ᵀ`, the optimal update is
+    /// `P ← P − W Wᵀ`, `δx = W L⁻¹ r` (G. J. Bierman, *Factorization Methods for Discrete
+    /// Sequential Estimation*, 1977, Ch. II): each element of `W Wᵀ` is the same two products
+    /// whichever triangle it is in, so the whole matrix is updated column by column (the
+    /// compiler vectorises the columns) and stays exactly symmetric.
     fn update_tilt(&mut self, r: &Vector2<T>, var: T, beta: T) {
         let s = self.p.up_s;
         let j = &self.lag_j.data.0; // j[c][r] = J(r, c)
         let p = &self.cov.data.0; // p[c][r] = P(r, c)
         // H = [[0, −s, 0, −s J₁ᵀ], [s, 0, 0, s J₀ᵀ]] (J₀, J₁ the rows of the lag matrix);
-        // U = P Hᵀ column by column, S = H U + R.
-        let mut u = [[T::zero(); 6]; 2];
+        // U = P Hᵀ from the columns of P, S = H U + R.
+        let (a0, a1, a2) = (j[0][1], j[1][1], j[2][1]);
+        let (b0, b1, b2) = (j[0][0], j[1][0], j[2][0]);
+        let mut u0 = [T::zero(); 6];
+        let mut u1 = [T::zero(); 6];
         for i in 0..6 {
-            let (mut u0, mut u1) = (p[1][i], p[0][i]);
-            for c in 0..3 {
-                u0 += p[3 + c][i] * j[c][1];
-                u1 += p[3 + c][i] * j[c][0];
-            }
-            u[0][i] = -s * u0;
-            u[1][i] = s * u1;
+            u0[i] = -s * (p[1][i] + p[3][i] * a0 + p[4][i] * a1 + p[5][i] * a2);
+            u1[i] = s * (p[0][i] + p[3][i] * b0 + p[4][i] * b1 + p[5][i] * b2);
         }
         let h_dot = |v: &[T; 6]| {
-            let (mut a, mut b) = (v[1], v[0]);
-            for c in 0..3 {
-                a += j[c][1] * v[3 + c];
-                b += j[c][0] * v[3 + c];
-            }
-            (-s * a, s * b)
+            (
+                -s * (v[1] + a0 * v[3] + a1 * v[4] + a2 * v[5]),
+                s * (v[0] + b0 * v[3] + b1 * v[4] + b2 * v[5]),
+            )
         };
-        let (s00, s01) = h_dot(&u[0]);
-        let (_, s11) = h_dot(&u[1]);
+        let (s00, s01) = h_dot(&u0);
+        let (_, s11) = h_dot(&u1);
         let (s00, s11) = (s00 + var, s11 + var);
-        let det = s00 * s11 - s01 * s01;
-        if !(det > T::zero()) {
+        if !(s00 > T::zero()) {
             return;
         }
-        let inv = T::one() / det;
-        let (i00, i01, i11) = (s11 * inv, -s01 * inv, s00 * inv);
+        let l00 = s00.sqrt();
+        let l10 = s01 / l00;
+        let d11 = s11 - l10 * l10;
+        if !(d11 > T::zero()) {
+            return;
+        }
+        let (i00, i11) = (T::one() / l00, T::one() / d11.sqrt());
         let pend: [T; 6] = self.pending.into();
         let (hp0, hp1) = h_dot(&pend);
-        let (r0, r1) = (r.x - hp0, r.y - hp1);
-        // K = U S⁻¹; the bias rows are scaled by beta (1: optimal). For that gain
-        // K' = D K, D = diag(1, 1, 1, β, β, β), the Joseph form
-        // P − K'Uᵀ − UK'ᵀ + K'SK'ᵀ is P − (DA + AD − DAD) with A = K Uᵀ = U S⁻¹ Uᵀ
-        // (symmetric, since K S = U): every element loses A, the bias–bias block
-        // β(2 − β) A.
-        let mut k = [[T::zero(); 6]; 2];
-        for i in 0..6 {
-            k[0][i] = u[0][i] * i00 + u[1][i] * i01;
-            k[1][i] = u[0][i] * i01 + u[1][i] * i11;
-        }
+        // e = L⁻¹ (r − H δx_pending); W = U L⁻ᵀ: w₀ = u₀ / l₀₀, w₁ = (u₁ − l₁₀ w₀) / l₁₁.
+        let e0 = (r.x - hp0) * i00;
+        let e1 = (r.y - hp1 - l10 * e0) * i11;
+        let mut w0 = [T::zero(); 6];
+        let mut w1 = [T::zero(); 6];
         let mut dx = Vec6::zeros();
         for i in 0..6 {
-            let d = k[0][i] * r0 + k[1][i] * r1;
-            dx[i] = if i >= 3 { d * beta } else { d };
+            w0[i] = u0[i] * i00;
+            w1[i] = (u1[i] - l10 * w0[i]) * i11;
+            dx[i] = w0[i] * e0 + w1[i] * e1;
         }
-        let cbb = beta * (T::c(2.0) - beta);
         let p = &mut self.cov.data.0;
-        for c in 0..6 {
-            for rr in 0..=c {
-                let a = k[0][rr] * u[0][c] + k[1][rr] * u[1][c];
-                let a = if rr >= 3 { a * cbb } else { a };
-                let v = p[c][rr] - a;
-                p[c][rr] = v;
-                p[rr][c] = v;
+        if beta == T::one() {
+            for c in 0..6 {
+                let (x0, x1) = (w0[c], w1[c]);
+                for rr in 0..6 {
+                    p[c][rr] -= w0[rr] * x0 + w1[rr] * x1;
+                }
+            }
+        } else {
+            // The bias rows of K = U S⁻¹ scaled by beta: for that gain K' = D K,
+            // D = diag(1, 1, 1, β, β, β), the Joseph form P − K'Uᵀ − UK'ᵀ + K'SK'ᵀ is
+            // P − (DA + AD − DAD) with A = W Wᵀ: every element loses A, the bias–bias block
+            // β(2 − β) A.
+            let cbb = beta * (T::c(2.0) - beta);
+            for c in 0..6 {
+                for rr in 0..6 {
+                    let a = w0[rr] * w0[c] + w1[rr] * w1[c];
+                    let a = if rr >= 3 && c >= 3 { a * cbb } else { a };
+                    p[c][rr] -= a;
+                }
+            }
+            for d in &mut dx.as_mut_slice()[3..] {
+                *d *= beta;
             }
         }
         self.inject(&dx);
@@ -1542,15 +1574,22 @@ impl<T: Real> Ekf<T> {
 
     /// Builds the estimate of the current state.
     fn finish(&mut self, s: &ImuSample<T>, flags: FilterFlags) -> Estimate<T> {
-        let rot = self.q.to_rotation_matrix().into_inner();
-        self.rot = rot;
+        self.rot = self.q.to_rotation_matrix().into_inner();
+        self.last_acc = Some(s.acc);
+        self.estimate(&s.acc, flags)
+    }
+
+    /// The estimate of the current state (`rot` set by `finish`) for a sample of specific
+    /// force `acc`.
+    fn estimate(&self, acc: &Vector3<T>, flags: FilterFlags) -> Estimate<T> {
+        let rot = self.rot;
         let g_up = self.p.up * self.p.g;
-        let lin_earth = rot * s.acc - g_up;
+        let lin_earth = rot * acc - g_up;
         // Rᵀ(R a − g u) = a − g Rᵀu, and Rᵀu is the earth z row of R times the sign of up.
         let gs = self.p.g * self.p.up_s;
-        let lin_body = s.acc - Vector3::new(rot[(2, 0)], rot[(2, 1)], rot[(2, 2)]) * gs;
+        let lin_body = acc - Vector3::new(rot[(2, 0)], rot[(2, 1)], rot[(2, 2)]) * gs;
         let reported = reported_att_cov(&self.cov, self.p.floor_tilt_var, self.p.floor_heading_var);
-        let e = Estimate {
+        Estimate {
             q: self.q,
             frame: self.settings.frame,
             sigma_rpy: Some(sigma_rpy(&rot, &reported)),
@@ -1559,9 +1598,7 @@ impl<T: Real> Ekf<T> {
             lin_acc_body: lin_body,
             lin_acc_earth: lin_earth,
             flags,
-        };
-        self.last = e;
-        e
+        }
     }
 }
 
