@@ -656,8 +656,8 @@ fn read_log<'py>(
         units: [String; 4],
         rate_hz: Option<f64>,
         t: Vec<f64>,
-        gyr: Vec<f64>,
-        acc: Vec<f64>,
+        gyr: Option<Vec<f64>>,
+        acc: Option<Vec<f64>>,
         mag: Option<Vec<f64>>,
         temp: Option<Vec<f64>>,
         ref_q: Option<Vec<f64>>,
@@ -665,7 +665,9 @@ fn read_log<'py>(
         warnings: Vec<String>,
     }
     let r = work(py, || {
-        let (mut reader, model) = spec.open(&path, cal.as_deref())?;
+        // A magnetometer-only log (a calibration recording) is read too: its gyro and
+        // accelerometer arrays are None.
+        let (mut reader, model) = spec.open_sensors_optional(&path, cal.as_deref())?;
         let cols = reader.columns().clone();
         let u = reader.units();
         let cal_path = cal.clone().unwrap_or_default();
@@ -679,8 +681,8 @@ fn read_log<'py>(
             ],
             rate_hz: None,
             t: Vec::new(),
-            gyr: Vec::new(),
-            acc: Vec::new(),
+            gyr: cols.gyr.as_ref().map(|_| Vec::new()),
+            acc: cols.acc.as_ref().map(|_| Vec::new()),
             mag: cols.mag.as_ref().map(|_| Vec::new()),
             temp: cols.temp.as_ref().map(|_| Vec::new()),
             ref_q: cols.ref_q.as_ref().map(|_| Vec::new()),
@@ -694,8 +696,12 @@ fn read_log<'py>(
                 None => rec.sample,
             };
             r.t.push(s.t_s);
-            r.gyr.extend(s.gyr.iter());
-            r.acc.extend(s.acc.iter());
+            if let Some(v) = r.gyr.as_mut() {
+                v.extend(s.gyr.iter());
+            }
+            if let Some(v) = r.acc.as_mut() {
+                v.extend(s.acc.iter());
+            }
             if let Some(v) = r.mag.as_mut() {
                 v.extend(s.mag.map_or([f64::NAN; 3], |m| [m.x, m.y, m.z]));
             }
@@ -720,8 +726,8 @@ fn read_log<'py>(
     let d = PyDict::new(py);
     let arr = |v: Vec<f64>, w: usize| PyArray1::from_vec(py, v).reshape([n, w]);
     d.set_item("t_s", PyArray1::from_vec(py, r.t))?;
-    d.set_item("gyr", arr(r.gyr, 3)?)?;
-    d.set_item("acc", arr(r.acc, 3)?)?;
+    d.set_item("gyr", r.gyr.map(|v| arr(v, 3)).transpose()?)?;
+    d.set_item("acc", r.acc.map(|v| arr(v, 3)).transpose()?)?;
     d.set_item("mag", r.mag.map(|v| arr(v, 3)).transpose()?)?;
     d.set_item("temp_c", r.temp.map(|v| PyArray1::from_vec(py, v)))?;
     d.set_item("ref_quat", r.ref_q.map(|v| arr(v, 4)).transpose()?)?;

@@ -30,6 +30,30 @@ def test_read_log_units_and_pandas(excerpt):
     assert list(df.columns[:4]) == ["t_s", "gyr_x", "gyr_y", "gyr_z"]
 
 
+def test_read_log_of_a_magnetometer_only_recording(tmp_path):
+    # A calibration recording without gyro and accelerometer columns: a 45 µT field turned
+    # through every direction (a Fibonacci sphere), with a hard-iron offset.
+    n = 400
+    k = np.arange(n) + 0.5
+    z = 1 - 2 * k / n
+    phi = np.pi * (3 - np.sqrt(5)) * k
+    r = np.sqrt(1 - z * z)
+    offset = np.array([12.0, -7.0, 3.0])
+    mag = 45 * np.stack([r * np.cos(phi), r * np.sin(phi), z], axis=1) + offset
+    rows = ["t_s,mag_x_ut,mag_y_ut,mag_z_ut"]
+    rows += [f"{i * 0.02:.2f}," + ",".join(repr(float(x)) for x in m) for i, m in enumerate(mag)]
+    path = tmp_path / "mag_only.csv"
+    path.write_text("\n".join(rows) + "\n")
+    log = orient.read_log(path)
+    assert len(log) == n and log.gyr is None and log.acc is None
+    np.testing.assert_array_equal(log.mag, mag)
+    assert list(log.to_pandas().columns) == ["t_s", "mag_x", "mag_y", "mag_z"]
+    cal = orient.calibrate_mag(log, kind="offset")
+    np.testing.assert_allclose(cal.hard_iron, offset, atol=1e-6)
+    with pytest.raises((orient.OrientError, ValueError, TypeError)):
+        orient.fuse(log.gyr, log.acc, log.mag, t_s=log.t_s)
+
+
 def test_fuse_outputs(excerpt):
     r = orient.fuse(excerpt.gyr, excerpt.acc, excerpt.mag, t_s=excerpt.t_s, frame="enu")
     n = len(excerpt)

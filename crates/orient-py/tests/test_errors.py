@@ -110,8 +110,11 @@ def test_file_errors_carry_file_line_column(tmp_path):
     assert e.value.file.endswith("missing.csv") and e.value.line is None
     q = tmp_path / "nogyr.csv"
     q.write_text("t_s,acc_x,acc_y,acc_z\n0,0,0,9.8\n")
+    # read_log reads what the log has (a calibration recording may lack the gyro), fusion
+    # needs it.
+    assert orient.read_log(q).gyr is None
     with pytest.raises(orient.OrientError, match="missing required column `gyr_x`") as e:
-        orient.read_log(q)
+        orient.fuse_log(q)
     assert e.value.line == 1 and e.value.column == "gyr_x"
     c = tmp_path / "bad.toml"
     c.write_text("schema_version = 1\n[accelerometer]\nsensitivity = [0, 1]\n")

@@ -78,7 +78,25 @@ impl InputSpec {
         input: &Path,
         cal: Option<&Path>,
     ) -> Result<(LogReader, Option<ImuModel<f64>>)> {
-        let ro = self.read_options()?;
+        self.open_with(input, cal, self.read_options()?)
+    }
+
+    /// As [`Self::open`], for a log that may lack the gyro or accelerometer columns (a
+    /// magnetometer-only recording): the reader's [`LogReader::columns`] say which it has.
+    pub fn open_sensors_optional(
+        &self,
+        input: &Path,
+        cal: Option<&Path>,
+    ) -> Result<(LogReader, Option<ImuModel<f64>>)> {
+        self.open_with(input, cal, self.read_options()?.sensors_optional())
+    }
+
+    fn open_with(
+        &self,
+        input: &Path,
+        cal: Option<&Path>,
+        ro: orient_io::log::ReadOptions,
+    ) -> Result<(LogReader, Option<ImuModel<f64>>)> {
         match cal {
             Some(p) => {
                 let cal = CalFile::load(p)?;

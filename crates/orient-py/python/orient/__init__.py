@@ -340,14 +340,15 @@ def fuse_log(
 class Log:
     """A log read into arrays (SI units: s, rad/s, m/s², µT, °C).
 
-    ``mag`` has NaN rows where the magnetometer has no sample; ``temp_c``, ``ref_quat``
-    (sensor-to-earth, w x y z; NaN rows where the reference was lost) and ``movement``
-    (0/1, NaN where empty) are None when the log has no such columns.
+    ``mag`` has NaN rows where the magnetometer has no sample; ``gyr`` and ``acc`` (a
+    magnetometer-only recording), ``mag``, ``temp_c``, ``ref_quat`` (sensor-to-earth, w x y
+    z; NaN rows where the reference was lost) and ``movement`` (0/1, NaN where empty) are
+    None when the log has no such columns.
     """
 
     t_s: np.ndarray
-    gyr: np.ndarray
-    acc: np.ndarray
+    gyr: Optional[np.ndarray]
+    acc: Optional[np.ndarray]
     mag: Optional[np.ndarray]
     temp_c: Optional[np.ndarray]
     ref_quat: Optional[np.ndarray]
