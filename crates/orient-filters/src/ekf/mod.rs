@@ -965,16 +965,7 @@ impl<T: Real> Ekf<T> {
         }
         match self.last_acc {
             Some(acc) => self.estimate(&acc, flags),
-            None => Estimate {
-                q: UnitQuaternion::identity(),
-                frame: self.settings.frame,
-                sigma_rpy: None,
-                sigma_tilt_heading: None,
-                gyro_bias: None,
-                lin_acc_body: Vector3::zeros(),
-                lin_acc_earth: Vector3::zeros(),
-                flags,
-            },
+            None => crate::support::uninitialised(self.settings.frame, flags),
         }
     }
 
