@@ -27,14 +27,17 @@ fn fuse_csv_on_the_bundled_excerpt_is_unchanged() {
     let dir = tempfile::tempdir().unwrap();
     let d = dir.path();
     let cases: [(&[&str], usize, u64); 3] = [
-        (&["--frame", "enu"], 6_722_408, 0x3973_fd58_6c3a_4afe),
+        // Session 7: the Euler angles' arctangent (orient_core::attitude::atan) moves the
+        // last digit of some yaw and roll fields (at most 3e-14°); the quaternions are
+        // unchanged.
+        (&["--frame", "enu"], 6_722_514, 0x4c72_6868_1d97_10f1),
         (
             &["--frame", "enu", "--smooth"],
             // Session 6: the smoother's forward pass has the Bayesian heading update.
-            6_738_234,
-            0x65f3_2772_aa01_5b31,
+            6_738_240,
+            0xc8a1_031d_f563_a578,
         ),
-        (&["--filter", "madgwick"], 4_814_595, 0x426e_dee3_2a85_f356),
+        (&["--filter", "madgwick"], 4_814_661, 0x55de_61d8_a9a8_9d2d),
     ];
     for (args, len, digest) in cases {
         let mut cmd = vec!["fuse", EXCERPT, "-o", "out.csv"];

@@ -442,20 +442,21 @@ fn euler_deg<'py>(
 ) -> PyResult<Bound<'py, PyArray2<f64>>> {
     let q = rows4("quat", &quat)?;
     let out = py.detach(|| {
-        let mut out = Vec::with_capacity(3 * q.len() / 4);
-        for q in q.chunks_exact(4) {
+        // Zeroed by the allocator (fresh pages), each row written once.
+        let mut out = vec![0.0; 3 * (q.len() / 4)];
+        for (q, o) in q.chunks_exact(4).zip(out.chunks_exact_mut(3)) {
             let v = orient::orient_core::nalgebra::Quaternion::new(q[0], q[1], q[2], q[3]);
-            let norm = v.norm();
+            let n2 = v.norm_squared();
             // A unit quaternion is taken as it is (the fused attitudes: the angles are then
             // bit for bit those `orient fuse` writes); others are normalised first.
-            let e = if !(v.coords.iter().all(|x| x.is_finite()) && norm > 1e-9) {
+            let e = if !(n2.is_finite() && n2 > 1e-18) {
                 [f64::NAN; 3]
-            } else if (norm - 1.0).abs() < 1e-12 {
+            } else if (n2 - 1.0).abs() < 2e-12 {
                 Euler::from_quaternion(&orient::UnitQuaternion::new_unchecked(v)).to_degrees()
             } else {
                 Euler::from_quaternion(&orient::UnitQuaternion::new_normalize(v)).to_degrees()
             };
-            out.extend(e);
+            o.copy_from_slice(&e);
         }
         out
     });

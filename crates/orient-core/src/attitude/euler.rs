@@ -8,6 +8,7 @@
 //! [`Euler::from_quaternion`] returns φ = 0 and puts the whole rotation into ψ, so the returned
 //! angles always reproduce the attitude exactly.
 
+use super::atan::atan2;
 use crate::Real;
 use nalgebra::{Matrix3, UnitQuaternion, Vector3};
 
@@ -72,7 +73,8 @@ impl<T: Real> Euler<T> {
         )
     }
 
-    /// Euler angles of a sensor-to-earth quaternion.
+    /// Euler angles of a sensor-to-earth quaternion (the arctangents by [`atan2`], within
+    /// about one ulp of the platform's).
     pub fn from_quaternion(q: &UnitQuaternion<T>) -> Self {
         let q = q.quaternion();
         let (w, x, y, z) = (q.w, q.i, q.j, q.k);
@@ -88,11 +90,11 @@ impl<T: Real> Euler<T> {
             };
             let r01 = two * (x * y - w * z);
             let r11 = one - two * (x * x + z * z);
-            return Self::new(T::atan2(-r01, r11), pitch, T::zero());
+            return Self::new(atan2(-r01, r11), pitch, T::zero());
         }
-        let roll = T::atan2(two * (w * x + y * z), one - two * (x * x + y * y));
+        let roll = atan2(two * (w * x + y * z), one - two * (x * x + y * y));
         let pitch = sin_pitch.asin();
-        let yaw = T::atan2(two * (w * z + x * y), one - two * (y * y + z * z));
+        let yaw = atan2(two * (w * z + x * y), one - two * (y * y + z * z));
         Self::new(yaw, pitch, roll)
     }
 

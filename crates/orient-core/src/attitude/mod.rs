@@ -9,9 +9,12 @@
 //!
 //! * [`quaternion`] — construction from/to `(w, x, y, z)`, sign canonicalisation, angle between
 //!   attitudes, integration of a body rate.
+//! * [`atan`] — the four-quadrant arctangent of the Euler-angle outputs (about one ulp, a
+//!   third of the platform's cost).
 //! * [`euler`] — yaw-pitch-roll (Z-Y-X) angles per CH Robotics AN-1005, with defined behaviour at
 //!   gimbal lock.
 
+pub mod atan;
 pub mod euler;
 pub mod quaternion;
 
