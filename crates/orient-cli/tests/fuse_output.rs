@@ -27,17 +27,17 @@ fn fuse_csv_on_the_bundled_excerpt_is_unchanged() {
     let dir = tempfile::tempdir().unwrap();
     let d = dir.path();
     let cases: [(&[&str], usize, u64); 3] = [
-        // Session 7: the Euler angles' arctangent (orient_core::attitude::atan) moves the
-        // last digit of some yaw and roll fields (at most 3e-14°); the quaternions are
-        // unchanged.
-        (&["--frame", "enu"], 6_722_514, 0x4c72_6868_1d97_10f1),
+        // Session 7: the Euler angles' arctangent (orient_core::attitude::atan), and pitch
+        // as an arctangent instead of an arcsine, move the last digits of some angle fields
+        // (at most 3e-13°); the quaternions are unchanged.
+        (&["--frame", "enu"], 6_722_569, 0x1141_788e_01be_61f4),
         (
             &["--frame", "enu", "--smooth"],
             // Session 6: the smoother's forward pass has the Bayesian heading update.
-            6_738_240,
-            0xc8a1_031d_f563_a578,
+            6_738_129,
+            0xe255_6f61_5d5b_257f,
         ),
-        (&["--filter", "madgwick"], 4_814_661, 0x55de_61d8_a9a8_9d2d),
+        (&["--filter", "madgwick"], 4_814_669, 0x91cf_5b68_85e1_e29e),
     ];
     for (args, len, digest) in cases {
         let mut cmd = vec!["fuse", EXCERPT, "-o", "out.csv"];

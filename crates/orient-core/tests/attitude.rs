@@ -182,3 +182,66 @@ proptest! {
         prop_assert!(angle_between(&qc, &q) < 1e-9);
     }
 }
+
+/// The batch conversion of quaternion rows is the scalar one, bit for bit, on random unit
+/// quaternions, rows that need normalising, rows at and near gimbal lock, and invalid rows,
+/// over a row count that is not a multiple of its block.
+#[test]
+fn euler_rows_equal_the_scalar_conversion_bit_for_bit() {
+    let mut seed = 0x2545_f491_4f6c_dd1du64;
+    let mut next = || {
+        seed ^= seed << 13;
+        seed ^= seed >> 7;
+        seed ^= seed << 17;
+        (seed >> 11) as f64 / (1u64 << 53) as f64 * 2.0 - 1.0
+    };
+    let mut rows: Vec<[f64; 4]> = Vec::new();
+    for _ in 0..1000 {
+        let q = UnitQuaternion::from_quaternion(orient_core::nalgebra::Quaternion::new(
+            next(),
+            next(),
+            next(),
+            next(),
+        ));
+        rows.push(quat_to_wxyz(&q));
+    }
+    let lock = Euler::new(0.3, FRAC_PI_2, 0.2).to_quaternion();
+    let near = Euler::new(0.3, FRAC_PI_2 - 1e-9, 0.2).to_quaternion();
+    let extra: [[f64; 4]; 7] = [
+        quat_to_wxyz(&lock),
+        quat_to_wxyz(&near),
+        [2.0, 0.0, 0.0, 0.0],
+        [0.5, 0.5, -0.5, 1.0],
+        [0.0; 4],
+        [f64::NAN, 0.0, 0.0, 1.0],
+        [f64::INFINITY, 0.0, 0.0, 0.0],
+    ];
+    for (k, r) in extra.into_iter().enumerate() {
+        rows[37 * k + 5] = r;
+    }
+    let flat: Vec<f64> = rows.iter().flatten().copied().collect();
+    let mut out = vec![0.0; 3 * rows.len()];
+    Euler::degrees_of_wxyz_rows(&flat, &mut out);
+    for (i, r) in rows.iter().enumerate() {
+        let v = orient_core::nalgebra::Quaternion::new(r[0], r[1], r[2], r[3]);
+        let n2 = v.norm_squared();
+        let want = if !(n2.is_finite() && v.norm() > 1e-9) {
+            [f64::NAN; 3]
+        } else if (n2 - 1.0).abs() < 2e-12 {
+            Euler::from_quaternion(&UnitQuaternion::new_unchecked(v)).to_degrees()
+        } else {
+            Euler::from_quaternion(&UnitQuaternion::new_normalize(v)).to_degrees()
+        };
+        let got = &out[3 * i..3 * i + 3];
+        for k in 0..3 {
+            assert!(
+                got[k].to_bits() == want[k].to_bits() || (got[k].is_nan() && want[k].is_nan()),
+                "row {i} {r:?}: {got:?} against {want:?}"
+            );
+        }
+    }
+    // The gimbal-lock row: pitch +90°, roll 0, yaw the combined angle.
+    let g = &out[3 * 5..3 * 5 + 3];
+    assert_eq!((g[1], g[2]), (90.0, 0.0));
+    assert!((g[0] - (0.3f64 - 0.2).to_degrees()).abs() < 1e-9, "{g:?}");
+}

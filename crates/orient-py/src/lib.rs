@@ -441,23 +441,12 @@ fn euler_deg<'py>(
     quat: PyReadonlyArray2<'py, f64>,
 ) -> PyResult<Bound<'py, PyArray2<f64>>> {
     let q = rows4("quat", &quat)?;
+    // Zeroed by the allocator (fresh pages), each row written once; unit rows (the fused
+    // attitudes) taken as they are, so the angles are bit for bit those `orient fuse` writes,
+    // other rows normalised first.
     let out = py.detach(|| {
-        // Zeroed by the allocator (fresh pages), each row written once.
         let mut out = vec![0.0; 3 * (q.len() / 4)];
-        for (q, o) in q.chunks_exact(4).zip(out.chunks_exact_mut(3)) {
-            let v = orient::orient_core::nalgebra::Quaternion::new(q[0], q[1], q[2], q[3]);
-            let n2 = v.norm_squared();
-            // A unit quaternion is taken as it is (the fused attitudes: the angles are then
-            // bit for bit those `orient fuse` writes); others are normalised first.
-            let e = if !(n2.is_finite() && n2 > 1e-18) {
-                [f64::NAN; 3]
-            } else if (n2 - 1.0).abs() < 2e-12 {
-                Euler::from_quaternion(&orient::UnitQuaternion::new_unchecked(v)).to_degrees()
-            } else {
-                Euler::from_quaternion(&orient::UnitQuaternion::new_normalize(v)).to_degrees()
-            };
-            o.copy_from_slice(&e);
-        }
+        Euler::degrees_of_wxyz_rows(&q, &mut out);
         out
     });
     let n = out.len() / 3;

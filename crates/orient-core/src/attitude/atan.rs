@@ -56,21 +56,45 @@ fn split<T: Real>(hi64: f64, lo64: f64) -> (T, T) {
     (hi, T::c((hi64 - hi.f64()) + lo64))
 }
 
+/// Whether `atan2(y, x)` goes to the platform's function: an infinite or NaN argument, or
+/// both zero (the signed-zero cases).
+#[inline(always)]
+pub fn is_special<T: Real>(y: T, x: T) -> bool {
+    let (a, b) = (x.abs(), y.abs());
+    !(a.is_finite() && b.is_finite()) || (a == T::zero() && b == T::zero())
+}
+
 /// The angle of the point `(x, y)` from the positive x axis, rad, in `[−π, π]`: the same
 /// function as `T::atan2(y, x)`, within about one ulp of it (see the module documentation).
 #[inline]
 pub fn atan2<T: Real>(y: T, x: T) -> T {
-    let (a, b) = (x.abs(), y.abs());
-    if !(a.is_finite() && b.is_finite()) || (a == T::zero() && b == T::zero()) {
-        return T::atan2(y, x);
-    }
-    let ((base, base_lo), t) = if b <= a * T::c(TAN_PI_8) {
-        ((T::zero(), T::zero()), b / a)
-    } else if b >= a * T::c(TAN_3PI_8) {
-        (split::<T>(FRAC_PI_2, FRAC_PI_2_LO), -a / b)
+    if is_special(y, x) {
+        T::atan2(y, x)
     } else {
-        (split::<T>(FRAC_PI_4, FRAC_PI_4_LO), (b - a) / (b + a))
+        atan2_regular(y, x)
+    }
+}
+
+/// [`atan2`] for arguments that are not [special](is_special), without a branch (the octant
+/// and the quadrant are selected, not branched on), so that a loop over many arguments is
+/// vectorised ([`atan2_slice`]). A special argument gives an unspecified value.
+#[inline(always)]
+pub fn atan2_regular<T: Real>(y: T, x: T) -> T {
+    let (a, b) = (x.abs(), y.abs());
+    let (low, high) = (b <= a * T::c(TAN_PI_8), b >= a * T::c(TAN_3PI_8));
+    let (q2, q2_lo) = split::<T>(FRAC_PI_2, FRAC_PI_2_LO);
+    let (q1, q1_lo) = split::<T>(FRAC_PI_4, FRAC_PI_4_LO);
+    let pick = |l: T, h: T, m: T| {
+        if low {
+            l
+        } else if high {
+            h
+        } else {
+            m
+        }
     };
+    let t = pick(b, -a, b - a) / pick(a, b, b + a);
+    let (base, base_lo) = (pick(T::zero(), q2, q1), pick(T::zero(), q2_lo, q1_lo));
     // P(s) by Estrin's scheme (pairs, then pairs of pairs): five dependent multiply-adds
     // instead of Horner's ten, so that the rows of a batch overlap in the pipeline.
     let s = t * t;
@@ -82,13 +106,26 @@ pub fn atan2<T: Real>(y: T, x: T) -> T {
     let p = lo + s4 * (mid + s4 * hi);
     // The angle of (a, b), in [0, π/2].
     let r = base + (t + (t * s * p + base_lo));
+    let (pi, pi_lo) = split::<T>(PI, PI_LO);
     let r = if x.is_sign_negative() {
-        let (pi, pi_lo) = split::<T>(PI, PI_LO);
         (pi - r) + pi_lo
     } else {
         r
     };
     if y.is_sign_negative() { -r } else { r }
+}
+
+/// `out[i] = atan2(ys[i], xs[i])` over the shortest of the three slices, bit for bit
+/// [`atan2`]: the regular arguments in a vectorised pass, the special ones again after it.
+pub fn atan2_slice<T: Real>(ys: &[T], xs: &[T], out: &mut [T]) {
+    for ((o, &y), &x) in out.iter_mut().zip(ys).zip(xs) {
+        *o = atan2_regular(y, x);
+    }
+    for ((o, &y), &x) in out.iter_mut().zip(ys).zip(xs) {
+        if is_special(y, x) {
+            *o = T::atan2(y, x);
+        }
+    }
 }
 
 #[cfg(test)]
@@ -150,6 +187,37 @@ mod tests {
         }
         assert!(worst64 <= 2.0, "f64: {worst64} ulp");
         assert!(worst32 <= 2.0, "f32: {worst32} ulp");
+    }
+
+    #[test]
+    fn the_slice_is_bit_for_bit_the_scalar_function() {
+        let mut g = Rng(7);
+        let mut ys: std::vec::Vec<f64> = (0..1000).map(|_| 4.0 * g.next() - 2.0).collect();
+        let mut xs: std::vec::Vec<f64> = (0..1000).map(|_| 4.0 * g.next() - 2.0).collect();
+        for (k, (y, x)) in [
+            (0.0, 0.0),
+            (-0.0, -0.0),
+            (f64::NAN, 1.0),
+            (f64::INFINITY, -1.0),
+            (1.0, f64::NEG_INFINITY),
+            (-0.0, -1.0),
+        ]
+        .into_iter()
+        .enumerate()
+        {
+            ys[100 * k] = y;
+            xs[100 * k] = x;
+        }
+        let mut out = std::vec![0.0; 1000];
+        atan2_slice(&ys, &xs, &mut out);
+        for i in 0..1000 {
+            let s = atan2(ys[i], xs[i]);
+            assert!(
+                out[i].to_bits() == s.to_bits() || (out[i].is_nan() && s.is_nan()),
+                "row {i}: {} against {s}",
+                out[i]
+            );
+        }
     }
 
     #[test]
