@@ -1242,6 +1242,9 @@ fn filters() -> Vec<&'static str> {
 
 #[pymodule]
 fn _orient(m: &Bound<'_, PyModule>) -> PyResult<()> {
+    // The pipeline's messages name options as this package's keywords (`rate_hz=100`), not
+    // as the CLI's flags.
+    orient::options::set_option_style(orient::options::OptionStyle::Python);
     m.add("OrientError", m.py().get_type::<OrientError>())?;
     m.add_class::<Calibration>()?;
     m.add_class::<Filter>()?;

@@ -282,7 +282,7 @@ def test_imu_refusals_say_what_to_record():
         orient.calibrate_imu(acc=acc, gyr=gyr[:10], t_s=t)
     with pytest.raises(orient.CalibrationError, match="give t_s"):
         orient.calibrate_imu(acc=acc, gyr=gyr)
-    with pytest.raises(orient.CalibrationError, match="--gravity must be positive"):
+    with pytest.raises(orient.CalibrationError, match="^gravity must be positive"):
         orient.calibrate_imu(acc=acc, gyr=gyr, t_s=t, init_rest=8, gravity=0)
 
 

@@ -125,3 +125,28 @@ def test_file_errors_carry_file_line_column(tmp_path):
 def test_protocol_decode_type():
     with pytest.raises(TypeError, match="decode takes bytes"):
         orient.protocol.decode("snp")
+
+
+def test_messages_name_the_keywords_not_the_cli_flags(tmp_path):
+    p = tmp_path / "ms.csv"
+    p.write_text("t_s,gyr_x,gyr_y,gyr_z,acc_x,acc_y,acc_z\n"
+                 + "".join(f"{i * 0.01:.2f},0,0,0,0,0,9.8\n" for i in range(50)))
+    with pytest.raises(orient.OrientError) as e:
+        orient.fuse_log(p, rate_hz=100)
+    assert "rate_hz=100" in str(e.value) and "drop rate_hz" in str(e.value)
+    with pytest.raises(orient.OrientError) as e:
+        orient.read_log(p, units="acc=furlongs")
+    assert str(e.value).startswith("units: ")
+    with pytest.raises(orient.OrientError) as e:
+        orient.fuse_log(p, filter="madgwick", smooth=True)
+    assert str(e.value).startswith("smooth=True works with the ekf filter only")
+    with pytest.raises(orient.OrientError) as e:
+        orient.fuse_log(p, filter="madgwick", settings={"mag_delay_s": 0.01})
+    assert str(e.value).startswith("settings applies to the ekf filter only")
+    # No message of these names a CLI flag.
+    for f in (lambda: orient.fuse_log(p, rate_hz=100),
+              lambda: orient.read_log(p, units="acc=furlongs"),
+              lambda: orient.fuse_log(p, filter="madgwick", smooth=True)):
+        with pytest.raises(orient.OrientError) as e:
+            f()
+        assert " --" not in " " + str(e.value), str(e.value)

@@ -76,7 +76,10 @@ impl FilterChoice {
     /// Builds the filter.
     pub fn build(&self) -> Result<Box<dyn OrientationFilter<f64>>> {
         if !self.ekf_overrides.is_empty() && self.name != "ekf" {
-            bail!("--set applies to the ekf filter only");
+            bail!(
+                "{} applies to the ekf filter only",
+                crate::options::opt("set")
+            );
         }
         let f = self.frame;
         let m = self.use_mag;

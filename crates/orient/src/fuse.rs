@@ -141,7 +141,10 @@ impl Fuser {
     /// setting are errors).
     pub fn new(opts: &FuseOptions) -> Result<Self> {
         if opts.smooth && opts.filter != "ekf" {
-            bail!("--smooth works with the ekf filter only");
+            bail!(
+                "{} works with the ekf filter only",
+                crate::options::flag("smooth")
+            );
         }
         let choice = opts.choice();
         let filter = choice.build()?;

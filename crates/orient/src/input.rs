@@ -2,6 +2,7 @@
 //! raw units merged in, the calibration applied row by row with its result checked, and the
 //! checks of what a log can be fused from.
 
+use crate::options::{flag, opt, opt_val};
 use anyhow::{Context, Result, bail};
 use orient_core::ImuSample;
 use orient_core::models::ImuModel;
@@ -40,9 +41,11 @@ impl InputSpec {
         let reader = LogReader::open(input, ro)?;
         if let (Some(r), Some(t)) = (self.rate, reader.columns().time.as_ref()) {
             bail!(
-                "{}: --rate {r} is for logs without a time column, but this one has `{t}`: drop \
-                 --rate (the time stamps give the rate)",
-                input.display()
+                "{}: {} is for logs without a time column, but this one has `{t}`: drop {} (the \
+                 time stamps give the rate)",
+                input.display(),
+                opt_val("rate", r),
+                opt("rate")
             );
         }
         Ok(reader)
@@ -52,17 +55,19 @@ impl InputSpec {
     pub fn read_options(&self) -> Result<ReadOptions> {
         let mut o = ReadOptions::default();
         if let Some(u) = &self.units {
-            o.units = UnitOverrides::parse(u).map_err(|e| anyhow::anyhow!("--units: {e}"))?;
+            o.units =
+                UnitOverrides::parse(u).map_err(|e| anyhow::anyhow!("{}: {e}", opt("units")))?;
         }
         if let Some(c) = &self.columns {
             o = o
                 .parse_column_map(c)
-                .map_err(|e| anyhow::anyhow!("--columns: {e}"))?;
+                .map_err(|e| anyhow::anyhow!("{}: {e}", opt("columns")))?;
         }
         if let Some(r) = self.rate {
             anyhow::ensure!(
                 r.is_finite() && r > 0.0,
-                "--rate must be a positive number of Hz, not {r}"
+                "{} must be a positive number of Hz, not {r}",
+                opt("rate")
             );
             o = o.rate_hz(r);
         }
@@ -123,9 +128,15 @@ pub fn gap_warnings(reader: &LogReader) -> Vec<String> {
         && !(1.0..=1e5).contains(&(1.0 / dt))
     {
         let hint = if dt > 1.0 {
-            "if it is in milliseconds, name it t_ms or pass --units t=ms"
+            format!(
+                "if it is in milliseconds, name it t_ms or pass {}",
+                opt_val("units", "t=ms")
+            )
         } else {
-            "if it is in seconds, name it t_s or pass --units t=s"
+            format!(
+                "if it is in seconds, name it t_s or pass {}",
+                opt_val("units", "t=s")
+            )
         };
         w.push(format!(
             "warning: {}: the median step of the time column `{t}` is {} s, a rate of {} Hz: \
@@ -195,11 +206,12 @@ pub fn open_log_with_cal(
         if explicit && header != c {
             bail!(
                 "{}: column {} says {group} is in {header}, but the calibration {} expects raw \
-                 {group} in {c}: use the calibration made for this unit, or pass \
-                 --units {group}={c} if the header is wrong",
+                 {group} in {c}: use the calibration made for this unit, or pass {} if the \
+                 header is wrong",
                 input.display(),
                 names.as_ref().map_or("?", |n| n[0].as_str()),
-                cal_path.display()
+                cal_path.display(),
+                opt_val("units", format!("{group}={c}"))
             );
         }
         *over = Some(c);
@@ -312,9 +324,10 @@ pub fn refuse_raw_units(reader: &LogReader, input: &Path, use_mag: bool) -> Resu
         bail!(
             "{}: the magnetometer columns ({}) are unit-norm, without a field strength (the \
              UM7's processed magnetometer, as `orient device decode` and `device read` write \
-             it): pass --no-mag to fuse without it, or write µT with `orient device decode \
+             it): pass {} to fuse without it, or write µT with `orient device decode \
              --mag-field-ut UT` (the local field, e.g. 50)",
             input.display(),
+            flag("no-mag"),
             cols.mag.as_ref().map_or(String::new(), |m| m.join(", "))
         );
     }
@@ -328,10 +341,12 @@ pub fn refuse_raw_units(reader: &LogReader, input: &Path, use_mag: bool) -> Resu
     .collect();
     if !raw.is_empty() {
         bail!(
-            "{}: the {} columns are raw counts: pass --cal FILE with their calibration (made by \
-             `orient calibrate imu` / `orient calibrate mag`), or --units if they are physical",
+            "{}: the {} columns are raw counts: pass {} with their calibration (made by \
+             `orient calibrate imu` / `orient calibrate mag`), or {} if they are physical",
             input.display(),
-            raw.join(" and ")
+            raw.join(" and "),
+            opt_val("cal", "FILE"),
+            opt("units")
         );
     }
     Ok(())

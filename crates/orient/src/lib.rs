@@ -34,6 +34,7 @@ pub mod calibrate;
 pub mod filters;
 pub mod fuse;
 pub mod input;
+pub mod options;
 pub mod score;
 pub mod sink;
 mod smooth_disk;

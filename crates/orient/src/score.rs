@@ -1,5 +1,6 @@
 //! Scoring estimates against a reference (the BROAD metrics) and the run's flag counts.
 
+use crate::options::{flag, opt, opt_val};
 use crate::sink::flag_values;
 use orient_core::UnitQuaternion;
 use orient_core::filter::Estimate;
@@ -124,7 +125,9 @@ impl UnitCheck {
         {
             w.push(format!(
                 "warning: {name}: the accelerometer's median magnitude is {a:.3} m/s², not about \
-                 9.8: check its unit (--units acc=g|mg|m_s2, or --cal)"
+                 9.8: check its unit ({}, or {})",
+                opt_val("units", "acc=g|mg|m_s2"),
+                opt("cal")
             ));
         }
         if let Some(m) = median(&mut self.mag)
@@ -132,8 +135,10 @@ impl UnitCheck {
         {
             w.push(format!(
                 "warning: {name}: the magnetometer's median magnitude is {m:.3} µT, outside the \
-                 earth's 25-65 µT: check its unit (--units mag=gauss|mgauss|nt|ut, or --cal), \
-                 or run with --no-mag"
+                 earth's 25-65 µT: check its unit ({}, or {}), or run with {}",
+                opt_val("units", "mag=gauss|mgauss|nt|ut"),
+                opt("cal"),
+                flag("no-mag")
             ));
         }
         w

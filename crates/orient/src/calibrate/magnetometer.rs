@@ -3,6 +3,7 @@
 //! ([`orient_calib::mag::align_to_accel`]), with the report the command prints and the
 //! calibration file it writes.
 
+use crate::options::{flag, opt};
 use anyhow::{Context, Result, bail};
 use orient_calib::mag::{
     self, AlignOptions, FieldStrength, FitKind, MagAccelAlignment, MagFit, MagFitOptions,
@@ -40,8 +41,9 @@ impl MagRecording {
     pub fn from_reader(path: &Path, mut reader: LogReader, tick: &mut dyn FnMut()) -> Result<Self> {
         if reader.columns().mag.is_none() {
             bail!(
-                "{}: no magnetometer columns (mag_x, mag_y, mag_z); map them with --columns",
-                path.display()
+                "{}: no magnetometer columns (mag_x, mag_y, mag_z); map them with {}",
+                path.display(),
+                opt("columns")
             );
         }
         let has_acc = reader.columns().acc.is_some();
@@ -187,7 +189,10 @@ pub fn parse_fit_kind(s: &str) -> Result<FitKind> {
         "offset" => FitKind::OffsetOnly,
         "diagonal" => FitKind::Diagonal,
         "full" => FitKind::FullSymmetric,
-        _ => bail!("--kind must be auto, offset, diagonal or full, not `{s}`"),
+        _ => bail!(
+            "{} must be auto, offset, diagonal or full, not `{s}`",
+            opt("kind")
+        ),
     })
 }
 
@@ -251,7 +256,8 @@ pub fn calibrate_mag(rec: &MagRecording, opts: &MagOptions) -> Result<MagCalibra
         Some(f) => {
             anyhow::ensure!(
                 f.is_finite() && f > 0.0,
-                "--field-ut must be positive, not {f}"
+                "{} must be positive, not {f}",
+                opt("field-ut")
             );
             FieldStrength::Given(f)
         }
@@ -277,8 +283,9 @@ pub fn calibrate_mag(rec: &MagRecording, opts: &MagOptions) -> Result<MagCalibra
     if opts.align {
         let Some(acc) = rec.acc.as_deref() else {
             bail!(
-                "{name}: --align needs the accelerometer (acc_x, acc_y, acc_z) recorded with the \
-                 magnetometer"
+                "{name}: {} needs the accelerometer (acc_x, acc_y, acc_z) recorded with the \
+                 magnetometer",
+                flag("align")
             );
         };
         // Only still samples measure gravity: the accelerometer steady over ±0.1 s (within
@@ -292,10 +299,11 @@ pub fn calibrate_mag(rec: &MagRecording, opts: &MagOptions) -> Result<MagCalibra
             .unzip();
         if s_acc.len() < 200 {
             bail!(
-                "{name}: --align needs the sensor held still in several orientations (it measures \
+                "{name}: {} needs the sensor held still in several orientations (it measures \
                  gravity against the field), but only {} magnetometer samples are still (of {}): \
                  record 10 or more static poses of a few seconds each, tilted in different \
                  directions, in the same log or a separate one",
+                flag("align"),
                 s_acc.len(),
                 mags.len()
             );

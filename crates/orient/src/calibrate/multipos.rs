@@ -136,7 +136,8 @@ fn gyro_lines(out: &mut Vec<String>, g: &GyroCalibration, bias: &Vector3<f64>, u
 pub fn calibrate_imu(rec: &Recording, opts: &ImuOptions) -> Result<ImuCalibration> {
     anyhow::ensure!(
         opts.gravity_m_s2.is_finite() && opts.gravity_m_s2 > 0.0,
-        "--gravity must be positive m/s², not {}",
+        "{} must be positive m/s², not {}",
+        crate::options::opt("gravity"),
         opts.gravity_m_s2
     );
     let name = rec.path.display().to_string();

@@ -3,6 +3,7 @@
 //! Niu 2008), with the report the command prints and the estimator files it exports.
 
 use super::recording::{Recording, moved_at};
+use crate::options::{self, flag, opt_val};
 use anyhow::{Context, Result, bail};
 use orient_calib::allan::{
     AllanPoint, NoiseIdentification, allan_deviation, identify_noise, log_spaced_taus,
@@ -299,7 +300,8 @@ pub fn allan_with_progress(
 ) -> Result<AllanResult> {
     anyhow::ensure!(
         opts.points_per_decade > 0,
-        "--points-per-decade must be at least 1"
+        "{} must be at least 1",
+        options::opt("points-per-decade")
     );
     anyhow::ensure!(
         opts.gyro || opts.accel,
@@ -330,7 +332,8 @@ pub fn allan_with_progress(
             bail!(
                 "{name}: the sensor moved or tilted near t = {t:.1} s: the Allan deviation of a \
                  moving sensor measures the motion, not the noise. Record it still (on a solid \
-                 surface) or cut the log to the still part; --allow-motion analyses it anyway"
+                 surface) or cut the log to the still part; {} analyses it anyway",
+                flag("allow-motion")
             );
         }
         report.push(format!(
@@ -405,7 +408,8 @@ impl AllanResult {
     pub fn export(&self, format: &str, topic: Option<&str>) -> Result<String> {
         let fmt = ExportFormat::parse(format).ok_or_else(|| {
             anyhow::anyhow!(
-                "--export: unknown format `{format}` (known: {})",
+                "{}: unknown format `{format}` (known: {})",
+                options::opt("export"),
                 ExportFormat::NAMES.join(", ")
             )
         })?;
@@ -413,9 +417,11 @@ impl AllanResult {
         let a = self.accel.as_ref().and_then(AllanSensor::export_terms);
         let (Some(gyro), Some(accel)) = (g, a) else {
             bail!(
-                "--export {format}: the log gives no white-noise term for the {} in physical units \
-                 (raw counts need --cal; a white noise needs the -1/2 slope at short τ)",
-                if g.is_none() { "gyro" } else { "accelerometer" }
+                "{}: the log gives no white-noise term for the {} in physical units (raw counts \
+                 need {}; a white noise needs the -1/2 slope at short τ)",
+                opt_val("export", format),
+                if g.is_none() { "gyro" } else { "accelerometer" },
+                options::opt("cal")
             );
         };
         let p = ImuNoiseParams {

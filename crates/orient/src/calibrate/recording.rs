@@ -2,6 +2,7 @@
 //! or made from arrays, the static-interval options of the pose-based calibrations, and the
 //! report formatting they share.
 
+use crate::options::{flag, opt, opt_val};
 use anyhow::{Context, Result, bail};
 use orient_calib::static_detect::StaticDetectConfig;
 use orient_core::Vector3;
@@ -57,7 +58,8 @@ fn rate_from_times(name: &str, t_s: &[f64]) -> Result<f64> {
     if !(span.is_finite() && span > 0.0) {
         bail!(
             "{name}: cannot tell the sampling rate ({n} rows, no increasing time column); pass \
-             --rate HZ"
+             {}",
+            opt_val("rate", "HZ")
         );
     }
     Ok((n - 1) as f64 / span)
@@ -79,20 +81,23 @@ impl Recording {
             bail!(
                 "{name}: no accelerometer columns (acc_x, acc_y, acc_z): this calibration needs \
                  the accelerometer recorded with the gyro; map differently named columns with \
-                 --columns acc=PREFIX"
+                 {}",
+                opt_val("columns", "acc=PREFIX")
             );
         }
         if needs.gyr && cols.gyr.is_none() {
             bail!(
                 "{name}: no gyro columns (gyr_x, gyr_y, gyr_z); record the gyro too, map its \
-                 columns with --columns gyr=PREFIX, or calibrate the accelerometer alone with \
-                 --no-gyro where offered"
+                 columns with {}, or calibrate the accelerometer alone with {} where offered",
+                opt_val("columns", "gyr=PREFIX"),
+                flag("no-gyro")
             );
         }
         if needs.temp && cols.temp.is_none() {
             bail!(
                 "{name}: no temperature column (temp_c): record the sensor's temperature with \
-                 the data (map it with --columns temp_c=HEADER)"
+                 the data (map it with {})",
+                opt_val("columns", "temp_c=HEADER")
             );
         }
         let (mut t_s, mut acc, mut gyr, mut temp_c) = (vec![], vec![], vec![], vec![]);
@@ -357,30 +362,33 @@ impl StaticOptions {
     /// checking that the recording starts with the rest it is said to.
     pub fn config(&self, rec: &Recording) -> Result<StaticDetectConfig> {
         for (v, name) in [
-            (self.init_rest_s, "--init-rest"),
-            (self.window_s, "--window"),
-            (self.min_pose_s, "--min-pose"),
+            (self.init_rest_s, "init-rest"),
+            (self.window_s, "window"),
+            (self.min_pose_s, "min-pose"),
         ] {
             if !(v.is_finite() && v > 0.0) {
-                bail!("{name} must be a positive number of seconds, not {v}");
+                bail!(
+                    "{} must be a positive number of seconds, not {v}",
+                    opt(name)
+                );
             }
         }
         let dur = rec.duration_s();
         if self.init_rest_s > dur {
             bail!(
-                "--init-rest {} s is longer than the recording ({dur:.1} s); start the recording \
-                 with the sensor at rest and pass that duration",
-                self.init_rest_s
+                "{} s is longer than the recording ({dur:.1} s); start the recording with the \
+                 sensor at rest and pass that duration",
+                opt_val("init-rest", self.init_rest_s)
             );
         }
         let n_init = ((self.init_rest_s * rec.rate_hz) as usize).min(rec.len());
         if let Some(t) = moved_at(&rec.acc[..n_init], &rec.t_s[..n_init], rec.rate_hz) {
             bail!(
-                "{}: the sensor moves at t = {t:.1} s, within the initial rest of --init-rest {} s: \
-                 pass the length of the rest the recording starts with (at least a few seconds; \
-                 Tedaldi recommends ~50 s)",
+                "{}: the sensor moves at t = {t:.1} s, within the initial rest of {} s: pass the \
+                 length of the rest the recording starts with (at least a few seconds; Tedaldi \
+                 recommends ~50 s)",
                 rec.path.display(),
-                self.init_rest_s
+                opt_val("init-rest", self.init_rest_s)
             );
         }
         Ok(StaticDetectConfig {
