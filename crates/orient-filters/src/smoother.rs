@@ -68,17 +68,16 @@ impl<T: Real> RtsSmoother<T> {
 
     /// Feeds one sample through the forward filter and returns its (causal) estimate.
     pub fn push(&mut self, sample: &ImuSample<T>) -> Estimate<T> {
-        let e = if let Some(r) = self.replay.as_mut() {
-            // This pass only learns the delay: [`Self::finish`] records the pass it smooths.
+        if let Some(r) = self.replay.as_mut() {
+            // This pass only learns the delay: [`Self::finish`] records the pass it smooths
+            // (and keeps its estimates; this pass's are returned, not kept).
             r.samples.push(*sample);
-            OrientationFilter::update(&mut self.ekf, sample)
-        } else {
-            let mut rec = StepRecord::default();
-            let e = self.ekf.update_recorded(sample, &mut rec);
-            self.records.push(rec);
-            self.acc.push(sample.acc);
-            e
-        };
+            return OrientationFilter::update(&mut self.ekf, sample);
+        }
+        let mut rec = StepRecord::default();
+        let e = self.ekf.update_recorded(sample, &mut rec);
+        self.records.push(rec);
+        self.acc.push(sample.acc);
         self.forward.push(e);
         e
     }
@@ -99,7 +98,8 @@ impl<T: Real> RtsSmoother<T> {
         self.ekf.mag_delay_s()
     }
 
-    /// The forward (causal) estimates so far.
+    /// The forward (causal) estimates so far of the pass that is smoothed (none while the
+    /// first of two passes learns the magnetometer delay: [`Self::push`] returns them).
     pub fn forward(&self) -> &[Estimate<T>] {
         &self.forward
     }
@@ -391,9 +391,14 @@ fn log_small<T: Real>(q: &UnitQuaternion<T>) -> Vector3<T> {
 /// Smooths a whole recorded log: forward EKF, then the RTS backward pass.
 pub fn smooth<T: Real>(settings: EkfSettings, samples: &[ImuSample<T>]) -> Vec<Estimate<T>> {
     let mut s = RtsSmoother::new(settings);
-    s.records.reserve(samples.len());
-    s.forward.reserve(samples.len());
-    s.acc.reserve(samples.len());
+    match s.replay.as_mut() {
+        Some(r) => r.samples.reserve(samples.len()),
+        None => {
+            s.records.reserve(samples.len());
+            s.forward.reserve(samples.len());
+            s.acc.reserve(samples.len());
+        }
+    }
     for x in samples {
         s.push(x);
     }
