@@ -259,10 +259,16 @@ fn abs_angle<T: Real>(y: T, x: T) -> T {
 
 /// True when every element is finite, with one comparison: `x − x` is 0 for a finite `x` and
 /// NaN for an infinite or NaN one, and NaN propagates through the sum.
+/// Two interleaved sums (each term is exactly 0 or NaN, so the order does not matter), which
+/// the compiler can evaluate two lanes at a time.
 #[inline]
 #[allow(clippy::eq_op)] // `x − x` is the test, not a mistake
 fn all_finite<T: Real>(v: &[T]) -> bool {
-    v.iter().fold(T::zero(), |acc, &x| acc + (x - x)) == T::zero()
+    let mut acc = [T::zero(); 2];
+    for (i, &x) in v.iter().enumerate() {
+        acc[i & 1] += x - x;
+    }
+    acc[0] + acc[1] == T::zero()
 }
 
 /// Wraps an angle into `(-π, π]`.
@@ -320,7 +326,7 @@ fn atan2_small<T: Real>(y: T, x: T) -> T {
 /// otherwise the second-order series `v + th × v + ½ th × (th × v)` (error below
 /// `|th|³/6 < 2·10⁻¹⁰` of `|v|`, a third of the work; the corrections of one sample are
 /// that small).
-#[inline]
+#[inline(always)]
 fn rotate_small<T: Real>(th: &Vector3<T>, v: &Vector3<T>) -> Vector3<T> {
     if th.norm_squared() > T::c(1e-6) {
         return exp_small(th) * v;
@@ -695,7 +701,8 @@ impl<T: Real> Ekf<T> {
         let dt_r = dt.min(self.p.max_dt);
         flags.time_gap = gap;
 
-        let gyr_sat = s.gyr.iter().any(|w| w.abs() >= self.p.gyro_range);
+        // (The readings are finite here: the largest magnitude decides.)
+        let gyr_sat = s.gyr.x.abs().max(s.gyr.y.abs()).max(s.gyr.z.abs()) >= self.p.gyro_range;
         flags.gyro_saturated = gyr_sat;
 
         // ---- propagation -------------------------------------------------------------
@@ -1433,9 +1440,12 @@ impl<T: Real> Ekf<T> {
             T::zero(),
             T::zero(),
         );
-        let r = r - h.dot(&self.pending);
+        // `h · x` written out for the zeros and the −1 of `h` (the same sums as the full dot
+        // product: adding `0 · x` or multiplying by −1 is exact).
+        let h_dot = |x: &Vec6<T>| h[0] * x[0] + h[1] * x[1] - x[2];
+        let r = r - h_dot(&self.pending);
         let v = cov_times_heading_h(&self.cov, h[0], h[1]);
-        let mut s = h.dot(&v) + var;
+        let mut s = h_dot(&v) + var;
         if r * r > p.mag_gate2 * s && !self.mag_innov_recovering {
             self.mag_innov_reject_s += dt_mag;
             if self.mag_innov_reject_s < p.mag_innov_max_reject {
@@ -1455,7 +1465,7 @@ impl<T: Real> Ekf<T> {
                 }
             }
             let v2 = cov_times_heading_h(&self.cov, h[0], h[1]);
-            return self.apply_heading(&v2, h.dot(&v2) + var, r);
+            return self.apply_heading(&v2, h_dot(&v2) + var, r);
         } else if r * r <= p.mag_gate2 * s {
             self.mag_innov_reject_s = T::zero();
             self.mag_innov_recovering = false;
@@ -1545,10 +1555,14 @@ impl<T: Real> Ekf<T> {
     fn sanitise_cov(&mut self) {
         let eps = T::c(1e-14);
         let cap = T::pi() * T::pi();
-        for i in 0..6 {
-            if !(self.cov[(i, i)] > eps) {
-                self.cov[(i, i)] = eps;
-            }
+        let p = &mut self.cov.data.0;
+        for (i, col) in p.iter_mut().enumerate() {
+            // Branch-free: NaN or at most eps becomes eps.
+            let d = col[i];
+            col[i] = if d > eps { d } else { eps };
+        }
+        if p[0][0] <= cap && p[1][1] <= cap && p[2][2] <= cap {
+            return;
         }
         for i in 0..3 {
             let d = self.cov[(i, i)];
