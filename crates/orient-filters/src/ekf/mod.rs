@@ -701,8 +701,9 @@ impl<T: Real> Ekf<T> {
         let dt_r = dt.min(self.p.max_dt);
         flags.time_gap = gap;
 
-        // (The readings are finite here: the largest magnitude decides.)
-        let gyr_sat = s.gyr.x.abs().max(s.gyr.y.abs()).max(s.gyr.z.abs()) >= self.p.gyro_range;
+        let range = self.p.gyro_range;
+        let gyr_sat =
+            (s.gyr.x.abs() >= range) | (s.gyr.y.abs() >= range) | (s.gyr.z.abs() >= range);
         flags.gyro_saturated = gyr_sat;
 
         // ---- propagation -------------------------------------------------------------
@@ -1153,11 +1154,9 @@ impl<T: Real> Ekf<T> {
         ];
         for j in 0..3 {
             for i in 0..3 {
-                // (M C)(i, j) = Σ_k M(i, k) C(k, j)
-                let mut n = T::zero();
-                for k in 0..3 {
-                    n += m[k][i] * p[3 + j][3 + k];
-                }
+                // (M C)(i, j) = Σ_k M(i, k) C(k, j) (the sums start at their first term, not
+                // at zero: `0 + x` is an addition the compiler may not drop)
+                let n = m[0][i] * p[3 + j][3] + m[1][i] * p[3 + j][4] + m[2][i] * p[3 + j][5];
                 let v = b[j][i] - n;
                 p[3 + j][i] = v;
                 p[i][3 + j] = v;
@@ -1166,8 +1165,8 @@ impl<T: Real> Ekf<T> {
         for i in 0..3 {
             for j in i..3 {
                 // (M B'ᵀ + B Mᵀ)(i, j) = Σ_k M(i, k) B'(j, k) + B(i, k) M(j, k)
-                let mut g = T::zero();
-                for k in 0..3 {
+                let mut g = m[0][i] * p[3][j] + b[0][i] * m[0][j];
+                for k in 1..3 {
                     g += m[k][i] * p[3 + k][j] + b[k][i] * m[k][j];
                 }
                 let mut a = p[j][i] - g;
@@ -1331,17 +1330,15 @@ impl<T: Real> Ekf<T> {
         let pend = &self.pending;
         let rr = [r.x - pend[3], r.y - pend[4], r.z - pend[5]];
         let u = [p[3], p[4], p[5]]; // u[l][i] = U(i, l)
+        // (The sums start at their first term: `0 + x` is an addition the compiler may not
+        // drop.)
         let mut k = [[T::zero(); 3]; 6];
         let mut dx = Vec6::zeros();
         for i in 0..6 {
             for col in 0..3 {
-                let mut v = T::zero();
-                for l in 0..3 {
-                    v += u[l][i] * si[l][col];
-                }
-                k[i][col] = v;
-                dx[i] += v * rr[col];
+                k[i][col] = u[0][i] * si[0][col] + u[1][i] * si[1][col] + u[2][i] * si[2][col];
             }
+            dx[i] = k[i][0] * rr[0] + k[i][1] * rr[1] + k[i][2] * rr[2];
         }
         let p = &mut self.cov.data.0;
         for col in 0..6 {
