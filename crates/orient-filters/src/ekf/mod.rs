@@ -778,9 +778,11 @@ impl<T: Real> Ekf<T> {
         if !acc_ok {
             flags.acc_rejected = true;
         }
-        let aid = self.aid_at(s.t_s).unwrap_or_else(Vector3::zeros);
         let f_inst = if acc_ok {
-            self.q * (s.acc - aid)
+            match self.aid_at(s.t_s) {
+                Some(aid) => self.q * (s.acc - aid),
+                None => self.q * s.acc,
+            }
         } else {
             self.f_lpf
         };
@@ -857,6 +859,8 @@ impl<T: Real> Ekf<T> {
         // average out in the almost-inertial frame are harmless, only sustained ones (which
         // change the norm of the filtered vector) de-weight the update.
         let f_norm = self.f_lpf.norm();
+        // |ω|, for the bias gain and the field's disturbance detector.
+        let omega_norm = omega.norm();
         let dev = (f_norm - self.p.g).abs();
         let mut use_acc = true;
         let mut dev_eff = dev;
@@ -882,8 +886,8 @@ impl<T: Real> Ekf<T> {
             let var = (self.p.acc_var_density + self.p.acc_cons_gain * self.acc_wander_var) / dt_r
                 * (T::one() + adapt * adapt)
                 * settle;
-            let z = self.f_lpf / f_norm;
-            let w = omega.norm() / self.p.bias_motion_rate;
+            let z = Vector2::new(self.f_lpf.x / f_norm, self.f_lpf.y / f_norm);
+            let w = omega_norm / self.p.bias_motion_rate;
             let beta = T::one() / (T::one() + w * w);
             // A start in motion: until the low-pass has averaged a few windows, its direction
             // is still mostly the acceleration of the first samples. The tilt covariance is kept
@@ -903,7 +907,7 @@ impl<T: Real> Ekf<T> {
             } else {
                 beta
             };
-            self.update_tilt(&Vector2::new(z.x, z.y), var, beta);
+            self.update_tilt(&z, var, beta);
             for i in 0..2 {
                 if self.cov[(i, i)] < start_floor {
                     self.cov[(i, i)] = start_floor;
@@ -939,7 +943,7 @@ impl<T: Real> Ekf<T> {
                         r.starts_here = true;
                     }
                 }
-                if !self.update_heading(&mag, &wxm, &omega, dt_mag, settle) {
+                if !self.update_heading(&mag, &wxm, omega_norm, dt_mag, settle) {
                     flags.mag_disturbed = true;
                 }
             }
@@ -1362,7 +1366,7 @@ impl<T: Real> Ekf<T> {
         &mut self,
         m: &Vector3<T>,
         wxm: &Vector3<T>,
-        omega: &Vector3<T>,
+        omega_norm: T,
         dt_mag: T,
         settle: T,
     ) -> bool {
@@ -1376,7 +1380,7 @@ impl<T: Real> Ekf<T> {
         let verdict = self.mag_ref.classify(
             n,
             dip,
-            omega.norm(),
+            omega_norm,
             dt_mag,
             p.mag_norm_th,
             p.mag_dip_th,

@@ -256,7 +256,7 @@ fn heading_update_never_tilts() {
     f.p.mag_gate2 = 1e12;
     let m = Vector3::new(10.0, 30.0, -20.0);
     for _ in 0..100 {
-        let _ = f.update_heading(&m, &Vector3::zeros(), &Vector3::zeros(), 0.01, 1.0);
+        let _ = f.update_heading(&m, &Vector3::zeros(), 0.0, 0.01, 1.0);
         f.flush();
     }
     let tilt_after = f.attitude().inverse() * up;
