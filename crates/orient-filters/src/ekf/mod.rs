@@ -1312,51 +1312,43 @@ impl<T: Real> Ekf<T> {
     }
 
     /// At rest the gyro reading minus the bias estimate, `r`, measures the bias error:
-    /// `H = [0 I]`, `U = P Hᵀ = P[.., 3..]`, `S = P[3.., 3..] + var I` (inverted by its
-    /// cofactors), `P ← P − U S⁻¹ Uᵀ`.
+    /// `H = [0 I]`, `S = P[3.., 3..] + var I`, `P ← P − P Hᵀ S⁻¹ H P`. The noise `var I` is
+    /// diagonal, so the three components are processed one after the other as scalar updates
+    /// (the same posterior as the stacked update, G. J. Bierman, *Factorization Methods for
+    /// Discrete Sequential Estimation*, 1977, Ch. II; each residual corrected by the pending
+    /// correction and by the components already processed): about half the arithmetic of the
+    /// stacked form.
     fn update_bias_at_rest(&mut self, r: &Vector3<T>, var: T) {
-        let p = &self.cov.data.0;
-        let (a, b, c) = (p[3][3] + var, p[4][4] + var, p[5][5] + var);
-        let (d, e, f) = (p[4][3], p[5][4], p[5][3]); // S(0,1), S(1,2), S(0,2)
-        let c00 = b * c - e * e;
-        let c01 = f * e - d * c;
-        let c02 = d * e - b * f;
-        let det = a * c00 + d * c01 + f * c02;
-        if !(det > T::zero()) {
+        let mut dx = [T::zero(); 6];
+        self.rest_component::<3>(r.x, var, &mut dx);
+        self.rest_component::<4>(r.y, var, &mut dx);
+        self.rest_component::<5>(r.z, var, &mut dx);
+        self.inject(&Vec6::from(dx));
+    }
+
+    /// One component of [`Self::update_bias_at_rest`], of error state `C`: `v = P[.., C]`,
+    /// `s = v[C] + var`, `w = v / √s`, `P ← P − w wᵀ` (each element the same product whichever
+    /// triangle it is in: the matrix stays exactly symmetric, and whole columns are updated,
+    /// which the compiler vectorises), `δx += w (r − δx[C]) / √s`.
+    #[inline(always)]
+    fn rest_component<const C: usize>(&mut self, r: T, var: T, dx: &mut [T; 6]) {
+        let p = &mut self.cov.data.0; // column-major: p[j][i] = P(i, j)
+        let s = p[C][C] + var;
+        if !(s > T::zero()) {
             return;
         }
-        let inv = T::one() / det;
-        let si = [
-            [c00 * inv, c01 * inv, c02 * inv],
-            [c01 * inv, (a * c - f * f) * inv, (f * d - a * e) * inv],
-            [c02 * inv, (f * d - a * e) * inv, (a * b - d * d) * inv],
-        ];
-        let pend = &self.pending;
-        let rr = [r.x - pend[3], r.y - pend[4], r.z - pend[5]];
-        let u = [p[3], p[4], p[5]]; // u[l][i] = U(i, l)
-        // (The sums start at their first term: `0 + x` is an addition the compiler may not
-        // drop.)
-        let mut k = [[T::zero(); 3]; 6];
-        let mut dx = Vec6::zeros();
+        let is = T::one() / s.sqrt();
+        let e = (r - self.pending[C] - dx[C]) * is;
+        let mut w = p[C];
         for i in 0..6 {
-            for col in 0..3 {
-                k[i][col] = u[0][i] * si[0][col] + u[1][i] * si[1][col] + u[2][i] * si[2][col];
-            }
-            dx[i] = k[i][0] * rr[0] + k[i][1] * rr[1] + k[i][2] * rr[2];
+            w[i] *= is;
+            dx[i] += w[i] * e;
         }
-        let p = &mut self.cov.data.0;
-        for col in 0..6 {
-            for row in 0..=col {
-                let mut a = T::zero();
-                for l in 0..3 {
-                    a += k[row][l] * u[l][col];
-                }
-                let v = p[col][row] - a;
-                p[col][row] = v;
-                p[row][col] = v;
+        for (col, &x) in p.iter_mut().zip(w.iter()) {
+            for (pi, &wi) in col.iter_mut().zip(w.iter()) {
+                *pi -= wi * x;
             }
         }
-        self.inject(&dx);
     }
 
     /// Heading update from the magnetometer. Returns false when the field was judged disturbed

@@ -976,7 +976,7 @@ fn tilt_update_equals_the_joseph_form() {
     }
 }
 
-/// The cofactor form of the rest update against `K = P Hᵀ S⁻¹`, `P − K H P`.
+/// The sequential scalar form of the rest update against `K = P Hᵀ S⁻¹`, `P − K H P`.
 #[test]
 fn rest_update_equals_the_textbook_form() {
     let mut rng = Rng::new(5);
