@@ -100,6 +100,13 @@ struct Params<T: Real> {
     acc_var_density: T,
     acc_adapt_scale: T,
     acc_outlier: T,
+    /// `acc_outlier²`.
+    acc_outlier2: T,
+    /// `0.1 g`: below it the filtered specific force has no direction worth a tilt update.
+    tilt_min_f: T,
+    /// `g up` and `g s`, the gravity vector in the earth frame and its signed z component.
+    g_up: Vector3<T>,
+    g_s: T,
     /// 1 / [`EkfSettings::acc_consistency_window_s`].
     acc_cons_rate: T,
     inv_g: T,
@@ -147,6 +154,8 @@ impl<T: Real> Params<T> {
             .frame
             .magnetic_field::<f64>(1.0, 0.0, s.mag_declination_deg * d2r);
         let sq = |x: f64| x * x;
+        let g: T = c(s.gravity_m_s2);
+        let acc_outlier: T = c(s.acc_outlier_g * s.gravity_m_s2);
         Self {
             g: c(s.gravity_m_s2),
             up,
@@ -166,7 +175,11 @@ impl<T: Real> Params<T> {
             acc_tau: c(s.acc_lpf_tau_s.max(0.0)),
             acc_var_density: c(sq(s.acc_noise_deg_rt_hz * d2r)),
             acc_adapt_scale: c((s.acc_adapt_scale_g * s.gravity_m_s2).max(1e-9)),
-            acc_outlier: c(s.acc_outlier_g * s.gravity_m_s2),
+            acc_outlier,
+            acc_outlier2: acc_outlier * acc_outlier,
+            tilt_min_f: T::c(0.1) * g,
+            g_up: up * g,
+            g_s: g * up.z,
             acc_cons_rate: c(1.0 / s.acc_consistency_window_s.max(1e-6)),
             inv_g: c(1.0 / s.gravity_m_s2),
             inv_acc_tau: c(1.0 / s.acc_lpf_tau_s.max(1e-9)),
@@ -774,7 +787,7 @@ impl<T: Real> Ekf<T> {
         // With an external aid, its linear acceleration is removed: what is left is −g.
         // A specific force beyond any plausible range (EkfSettings::acc_outlier_g) is a glitch:
         // it enters no state (low-pass, rest detector, tilt), the gyro alone propagates.
-        let acc_ok = s.acc.norm_squared() < self.p.acc_outlier * self.p.acc_outlier;
+        let acc_ok = s.acc.norm_squared() < self.p.acc_outlier2;
         if !acc_ok {
             flags.acc_rejected = true;
         }
@@ -879,7 +892,7 @@ impl<T: Real> Ekf<T> {
         if adapt > T::one() {
             flags.acc_rejected = true;
         }
-        if use_acc && acc_ok && f_norm > T::c(0.1) * self.p.g {
+        if use_acc && acc_ok && f_norm > self.p.tilt_min_f {
             // The nominal density plus the accelerometer's measured inconsistency with the
             // gyro (EkfSettings::acc_consistency_gain), per sample, de-weighted in sustained
             // acceleration and sharpened while settling.
@@ -1581,10 +1594,9 @@ impl<T: Real> Ekf<T> {
     /// force `acc`.
     fn estimate(&self, acc: &Vector3<T>, flags: FilterFlags) -> Estimate<T> {
         let rot = self.rot;
-        let g_up = self.p.up * self.p.g;
-        let lin_earth = rot * acc - g_up;
+        let lin_earth = rot * acc - self.p.g_up;
         // Rᵀ(R a − g u) = a − g Rᵀu, and Rᵀu is the earth z row of R times the sign of up.
-        let gs = self.p.g * self.p.up_s;
+        let gs = self.p.g_s;
         let lin_body = acc - Vector3::new(rot[(2, 0)], rot[(2, 1)], rot[(2, 2)]) * gs;
         let reported = reported_att_cov(&self.cov, self.p.floor_tilt_var, self.p.floor_heading_var);
         Estimate {
