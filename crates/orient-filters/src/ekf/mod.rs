@@ -1542,14 +1542,17 @@ impl<T: Real> Ekf<T> {
                 dx[i] = v[i] * inv * r;
             }
         } else {
+            // Row and column 2 lose the same `k v[j]` (computed once, written to both
+            // triangles); the diagonal element loses it twice and gains `S k²`.
             let k2 = v[2] / s;
-            for j in 0..6 {
-                self.cov[(2, j)] -= k2 * v[j];
+            let p = &mut self.cov.data.0; // column-major: p[j][i] = P(i, j)
+            for j in [0, 1, 3, 4, 5] {
+                let x = p[j][2] - k2 * v[j];
+                p[j][2] = x;
+                p[2][j] = x;
             }
-            for i in 0..6 {
-                self.cov[(i, 2)] -= k2 * v[i];
-            }
-            self.cov[(2, 2)] += s * k2 * k2;
+            let d = k2 * v[2];
+            p[2][2] = p[2][2] - d - d + s * k2 * k2;
             dx[2] = k2 * r;
         }
         self.inject(&dx);
