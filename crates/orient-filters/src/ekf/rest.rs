@@ -35,6 +35,7 @@ impl<T: Real> RestDetector<T> {
     /// gyro-bias estimate: a steady rotation about the vertical leaves both deviations small,
     /// so the bias-corrected low-pass rate must be small too.
     #[allow(clippy::too_many_arguments)]
+    #[inline(always)]
     pub(crate) fn update(
         &mut self,
         gyr: &Vector3<T>,
