@@ -54,6 +54,7 @@ impl<T: Real> MagReference<T> {
     /// reference. `gyr_norm_rad_s` is the bias-corrected rotation rate, `dt_s` the time since
     /// the previous magnetometer sample.
     #[allow(clippy::too_many_arguments)]
+    #[inline(always)]
     pub(crate) fn classify(
         &mut self,
         norm: T,
