@@ -100,6 +100,13 @@ struct Params<T: Real> {
     acc_var_density: T,
     acc_adapt_scale: T,
     acc_outlier: T,
+    /// `acc_outlier²`.
+    acc_outlier2: T,
+    /// `0.1 g`: below it the filtered specific force has no direction worth a tilt update.
+    tilt_min_f: T,
+    /// `g up` and `g s`, the gravity vector in the earth frame and its signed z component.
+    g_up: Vector3<T>,
+    g_s: T,
     /// 1 / [`EkfSettings::acc_consistency_window_s`].
     acc_cons_rate: T,
     inv_g: T,
@@ -147,6 +154,8 @@ impl<T: Real> Params<T> {
             .frame
             .magnetic_field::<f64>(1.0, 0.0, s.mag_declination_deg * d2r);
         let sq = |x: f64| x * x;
+        let g: T = c(s.gravity_m_s2);
+        let acc_outlier: T = c(s.acc_outlier_g * s.gravity_m_s2);
         Self {
             g: c(s.gravity_m_s2),
             up,
@@ -166,7 +175,11 @@ impl<T: Real> Params<T> {
             acc_tau: c(s.acc_lpf_tau_s.max(0.0)),
             acc_var_density: c(sq(s.acc_noise_deg_rt_hz * d2r)),
             acc_adapt_scale: c((s.acc_adapt_scale_g * s.gravity_m_s2).max(1e-9)),
-            acc_outlier: c(s.acc_outlier_g * s.gravity_m_s2),
+            acc_outlier,
+            acc_outlier2: acc_outlier * acc_outlier,
+            tilt_min_f: T::c(0.1) * g,
+            g_up: up * g,
+            g_s: g * up.z,
             acc_cons_rate: c(1.0 / s.acc_consistency_window_s.max(1e-6)),
             inv_g: c(1.0 / s.gravity_m_s2),
             inv_acc_tau: c(1.0 / s.acc_lpf_tau_s.max(1e-9)),
@@ -259,10 +272,16 @@ fn abs_angle<T: Real>(y: T, x: T) -> T {
 
 /// True when every element is finite, with one comparison: `x − x` is 0 for a finite `x` and
 /// NaN for an infinite or NaN one, and NaN propagates through the sum.
+/// Two interleaved sums (each term is exactly 0 or NaN, so the order does not matter), which
+/// the compiler can evaluate two lanes at a time.
 #[inline]
 #[allow(clippy::eq_op)] // `x − x` is the test, not a mistake
 fn all_finite<T: Real>(v: &[T]) -> bool {
-    v.iter().fold(T::zero(), |acc, &x| acc + (x - x)) == T::zero()
+    let mut acc = [T::zero(); 2];
+    for (i, &x) in v.iter().enumerate() {
+        acc[i & 1] += x - x;
+    }
+    acc[0] + acc[1] == T::zero()
 }
 
 /// Wraps an angle into `(-π, π]`.
@@ -320,7 +339,7 @@ fn atan2_small<T: Real>(y: T, x: T) -> T {
 /// otherwise the second-order series `v + th × v + ½ th × (th × v)` (error below
 /// `|th|³/6 < 2·10⁻¹⁰` of `|v|`, a third of the work; the corrections of one sample are
 /// that small).
-#[inline]
+#[inline(always)]
 fn rotate_small<T: Real>(th: &Vector3<T>, v: &Vector3<T>) -> Vector3<T> {
     if th.norm_squared() > T::c(1e-6) {
         return exp_small(th) * v;
@@ -695,7 +714,9 @@ impl<T: Real> Ekf<T> {
         let dt_r = dt.min(self.p.max_dt);
         flags.time_gap = gap;
 
-        let gyr_sat = s.gyr.iter().any(|w| w.abs() >= self.p.gyro_range);
+        let range = self.p.gyro_range;
+        let gyr_sat =
+            (s.gyr.x.abs() >= range) | (s.gyr.y.abs() >= range) | (s.gyr.z.abs() >= range);
         flags.gyro_saturated = gyr_sat;
 
         // ---- propagation -------------------------------------------------------------
@@ -766,13 +787,15 @@ impl<T: Real> Ekf<T> {
         // With an external aid, its linear acceleration is removed: what is left is −g.
         // A specific force beyond any plausible range (EkfSettings::acc_outlier_g) is a glitch:
         // it enters no state (low-pass, rest detector, tilt), the gyro alone propagates.
-        let acc_ok = s.acc.norm_squared() < self.p.acc_outlier * self.p.acc_outlier;
+        let acc_ok = s.acc.norm_squared() < self.p.acc_outlier2;
         if !acc_ok {
             flags.acc_rejected = true;
         }
-        let aid = self.aid_at(s.t_s).unwrap_or_else(Vector3::zeros);
         let f_inst = if acc_ok {
-            self.q * (s.acc - aid)
+            match self.aid_at(s.t_s) {
+                Some(aid) => self.q * (s.acc - aid),
+                None => self.q * s.acc,
+            }
         } else {
             self.f_lpf
         };
@@ -849,6 +872,8 @@ impl<T: Real> Ekf<T> {
         // average out in the almost-inertial frame are harmless, only sustained ones (which
         // change the norm of the filtered vector) de-weight the update.
         let f_norm = self.f_lpf.norm();
+        // |ω|, for the bias gain and the field's disturbance detector.
+        let omega_norm = omega.norm();
         let dev = (f_norm - self.p.g).abs();
         let mut use_acc = true;
         let mut dev_eff = dev;
@@ -867,15 +892,15 @@ impl<T: Real> Ekf<T> {
         if adapt > T::one() {
             flags.acc_rejected = true;
         }
-        if use_acc && acc_ok && f_norm > T::c(0.1) * self.p.g {
+        if use_acc && acc_ok && f_norm > self.p.tilt_min_f {
             // The nominal density plus the accelerometer's measured inconsistency with the
             // gyro (EkfSettings::acc_consistency_gain), per sample, de-weighted in sustained
             // acceleration and sharpened while settling.
             let var = (self.p.acc_var_density + self.p.acc_cons_gain * self.acc_wander_var) / dt_r
                 * (T::one() + adapt * adapt)
                 * settle;
-            let z = self.f_lpf / f_norm;
-            let w = omega.norm() / self.p.bias_motion_rate;
+            let z = Vector2::new(self.f_lpf.x / f_norm, self.f_lpf.y / f_norm);
+            let w = omega_norm / self.p.bias_motion_rate;
             let beta = T::one() / (T::one() + w * w);
             // A start in motion: until the low-pass has averaged a few windows, its direction
             // is still mostly the acceleration of the first samples. The tilt covariance is kept
@@ -895,7 +920,7 @@ impl<T: Real> Ekf<T> {
             } else {
                 beta
             };
-            self.update_tilt(&Vector2::new(z.x, z.y), var, beta);
+            self.update_tilt(&z, var, beta);
             for i in 0..2 {
                 if self.cov[(i, i)] < start_floor {
                     self.cov[(i, i)] = start_floor;
@@ -931,7 +956,7 @@ impl<T: Real> Ekf<T> {
                         r.starts_here = true;
                     }
                 }
-                if !self.update_heading(&mag, &wxm, &omega, dt_mag, settle) {
+                if !self.update_heading(&mag, &wxm, omega_norm, dt_mag, settle) {
                     flags.mag_disturbed = true;
                 }
             }
@@ -1146,11 +1171,9 @@ impl<T: Real> Ekf<T> {
         ];
         for j in 0..3 {
             for i in 0..3 {
-                // (M C)(i, j) = Σ_k M(i, k) C(k, j)
-                let mut n = T::zero();
-                for k in 0..3 {
-                    n += m[k][i] * p[3 + j][3 + k];
-                }
+                // (M C)(i, j) = Σ_k M(i, k) C(k, j) (the sums start at their first term, not
+                // at zero: `0 + x` is an addition the compiler may not drop)
+                let n = m[0][i] * p[3 + j][3] + m[1][i] * p[3 + j][4] + m[2][i] * p[3 + j][5];
                 let v = b[j][i] - n;
                 p[3 + j][i] = v;
                 p[i][3 + j] = v;
@@ -1159,8 +1182,8 @@ impl<T: Real> Ekf<T> {
         for i in 0..3 {
             for j in i..3 {
                 // (M B'ᵀ + B Mᵀ)(i, j) = Σ_k M(i, k) B'(j, k) + B(i, k) M(j, k)
-                let mut g = T::zero();
-                for k in 0..3 {
+                let mut g = m[0][i] * p[3][j] + b[0][i] * m[0][j];
+                for k in 1..3 {
                     g += m[k][i] * p[3 + k][j] + b[k][i] * m[k][j];
                 }
                 let mut a = p[j][i] - g;
@@ -1302,53 +1325,43 @@ impl<T: Real> Ekf<T> {
     }
 
     /// At rest the gyro reading minus the bias estimate, `r`, measures the bias error:
-    /// `H = [0 I]`, `U = P Hᵀ = P[.., 3..]`, `S = P[3.., 3..] + var I` (inverted by its
-    /// cofactors), `P ← P − U S⁻¹ Uᵀ`.
+    /// `H = [0 I]`, `S = P[3.., 3..] + var I`, `P ← P − P Hᵀ S⁻¹ H P`. The noise `var I` is
+    /// diagonal, so the three components are processed one after the other as scalar updates
+    /// (the same posterior as the stacked update, G. J. Bierman, *Factorization Methods for
+    /// Discrete Sequential Estimation*, 1977, Ch. II; each residual corrected by the pending
+    /// correction and by the components already processed): about half the arithmetic of the
+    /// stacked form.
     fn update_bias_at_rest(&mut self, r: &Vector3<T>, var: T) {
-        let p = &self.cov.data.0;
-        let (a, b, c) = (p[3][3] + var, p[4][4] + var, p[5][5] + var);
-        let (d, e, f) = (p[4][3], p[5][4], p[5][3]); // S(0,1), S(1,2), S(0,2)
-        let c00 = b * c - e * e;
-        let c01 = f * e - d * c;
-        let c02 = d * e - b * f;
-        let det = a * c00 + d * c01 + f * c02;
-        if !(det > T::zero()) {
+        let mut dx = [T::zero(); 6];
+        self.rest_component::<3>(r.x, var, &mut dx);
+        self.rest_component::<4>(r.y, var, &mut dx);
+        self.rest_component::<5>(r.z, var, &mut dx);
+        self.inject(&Vec6::from(dx));
+    }
+
+    /// One component of [`Self::update_bias_at_rest`], of error state `C`: `v = P[.., C]`,
+    /// `s = v[C] + var`, `w = v / √s`, `P ← P − w wᵀ` (each element the same product whichever
+    /// triangle it is in: the matrix stays exactly symmetric, and whole columns are updated,
+    /// which the compiler vectorises), `δx += w (r − δx[C]) / √s`.
+    #[inline(always)]
+    fn rest_component<const C: usize>(&mut self, r: T, var: T, dx: &mut [T; 6]) {
+        let p = &mut self.cov.data.0; // column-major: p[j][i] = P(i, j)
+        let s = p[C][C] + var;
+        if !(s > T::zero()) {
             return;
         }
-        let inv = T::one() / det;
-        let si = [
-            [c00 * inv, c01 * inv, c02 * inv],
-            [c01 * inv, (a * c - f * f) * inv, (f * d - a * e) * inv],
-            [c02 * inv, (f * d - a * e) * inv, (a * b - d * d) * inv],
-        ];
-        let pend = &self.pending;
-        let rr = [r.x - pend[3], r.y - pend[4], r.z - pend[5]];
-        let u = [p[3], p[4], p[5]]; // u[l][i] = U(i, l)
-        let mut k = [[T::zero(); 3]; 6];
-        let mut dx = Vec6::zeros();
+        let is = T::one() / s.sqrt();
+        let e = (r - self.pending[C] - dx[C]) * is;
+        let mut w = p[C];
         for i in 0..6 {
-            for col in 0..3 {
-                let mut v = T::zero();
-                for l in 0..3 {
-                    v += u[l][i] * si[l][col];
-                }
-                k[i][col] = v;
-                dx[i] += v * rr[col];
+            w[i] *= is;
+            dx[i] += w[i] * e;
+        }
+        for (col, &x) in p.iter_mut().zip(w.iter()) {
+            for (pi, &wi) in col.iter_mut().zip(w.iter()) {
+                *pi -= wi * x;
             }
         }
-        let p = &mut self.cov.data.0;
-        for col in 0..6 {
-            for row in 0..=col {
-                let mut a = T::zero();
-                for l in 0..3 {
-                    a += k[row][l] * u[l][col];
-                }
-                let v = p[col][row] - a;
-                p[col][row] = v;
-                p[row][col] = v;
-            }
-        }
-        self.inject(&dx);
     }
 
     /// Heading update from the magnetometer. Returns false when the field was judged disturbed
@@ -1358,7 +1371,7 @@ impl<T: Real> Ekf<T> {
         &mut self,
         m: &Vector3<T>,
         wxm: &Vector3<T>,
-        omega: &Vector3<T>,
+        omega_norm: T,
         dt_mag: T,
         settle: T,
     ) -> bool {
@@ -1372,7 +1385,7 @@ impl<T: Real> Ekf<T> {
         let verdict = self.mag_ref.classify(
             n,
             dip,
-            omega.norm(),
+            omega_norm,
             dt_mag,
             p.mag_norm_th,
             p.mag_dip_th,
@@ -1433,9 +1446,12 @@ impl<T: Real> Ekf<T> {
             T::zero(),
             T::zero(),
         );
-        let r = r - h.dot(&self.pending);
+        // `h · x` written out for the zeros and the −1 of `h` (the same sums as the full dot
+        // product: adding `0 · x` or multiplying by −1 is exact).
+        let h_dot = |x: &Vec6<T>| h[0] * x[0] + h[1] * x[1] - x[2];
+        let r = r - h_dot(&self.pending);
         let v = cov_times_heading_h(&self.cov, h[0], h[1]);
-        let mut s = h.dot(&v) + var;
+        let mut s = h_dot(&v) + var;
         if r * r > p.mag_gate2 * s && !self.mag_innov_recovering {
             self.mag_innov_reject_s += dt_mag;
             if self.mag_innov_reject_s < p.mag_innov_max_reject {
@@ -1455,7 +1471,7 @@ impl<T: Real> Ekf<T> {
                 }
             }
             let v2 = cov_times_heading_h(&self.cov, h[0], h[1]);
-            return self.apply_heading(&v2, h.dot(&v2) + var, r);
+            return self.apply_heading(&v2, h_dot(&v2) + var, r);
         } else if r * r <= p.mag_gate2 * s {
             self.mag_innov_reject_s = T::zero();
             self.mag_innov_recovering = false;
@@ -1526,14 +1542,17 @@ impl<T: Real> Ekf<T> {
                 dx[i] = v[i] * inv * r;
             }
         } else {
+            // Row and column 2 lose the same `k v[j]` (computed once, written to both
+            // triangles); the diagonal element loses it twice and gains `S k²`.
             let k2 = v[2] / s;
-            for j in 0..6 {
-                self.cov[(2, j)] -= k2 * v[j];
+            let p = &mut self.cov.data.0; // column-major: p[j][i] = P(i, j)
+            for j in [0, 1, 3, 4, 5] {
+                let x = p[j][2] - k2 * v[j];
+                p[j][2] = x;
+                p[2][j] = x;
             }
-            for i in 0..6 {
-                self.cov[(i, 2)] -= k2 * v[i];
-            }
-            self.cov[(2, 2)] += s * k2 * k2;
+            let d = k2 * v[2];
+            p[2][2] = p[2][2] - d - d + s * k2 * k2;
             dx[2] = k2 * r;
         }
         self.inject(&dx);
@@ -1545,10 +1564,14 @@ impl<T: Real> Ekf<T> {
     fn sanitise_cov(&mut self) {
         let eps = T::c(1e-14);
         let cap = T::pi() * T::pi();
-        for i in 0..6 {
-            if !(self.cov[(i, i)] > eps) {
-                self.cov[(i, i)] = eps;
-            }
+        let p = &mut self.cov.data.0;
+        for (i, col) in p.iter_mut().enumerate() {
+            // Branch-free: NaN or at most eps becomes eps.
+            let d = col[i];
+            col[i] = if d > eps { d } else { eps };
+        }
+        if p[0][0] <= cap && p[1][1] <= cap && p[2][2] <= cap {
+            return;
         }
         for i in 0..3 {
             let d = self.cov[(i, i)];
@@ -1574,10 +1597,9 @@ impl<T: Real> Ekf<T> {
     /// force `acc`.
     fn estimate(&self, acc: &Vector3<T>, flags: FilterFlags) -> Estimate<T> {
         let rot = self.rot;
-        let g_up = self.p.up * self.p.g;
-        let lin_earth = rot * acc - g_up;
+        let lin_earth = rot * acc - self.p.g_up;
         // Rᵀ(R a − g u) = a − g Rᵀu, and Rᵀu is the earth z row of R times the sign of up.
-        let gs = self.p.g * self.p.up_s;
+        let gs = self.p.g_s;
         let lin_body = acc - Vector3::new(rot[(2, 0)], rot[(2, 1)], rot[(2, 2)]) * gs;
         let reported = reported_att_cov(&self.cov, self.p.floor_tilt_var, self.p.floor_heading_var);
         Estimate {
