@@ -30,12 +30,14 @@ fn fuse_csv_on_the_bundled_excerpt_is_unchanged() {
         // Session 7: the Euler angles' arctangent (orient_core::attitude::atan), and pitch
         // as an arctangent instead of an arcsine, move the last digits of some angle fields
         // (at most 3e-13°); the quaternions are unchanged.
-        (&["--frame", "enu"], 6_722_569, 0x1141_788e_01be_61f4),
+        // Then the rest update as three scalar updates (the same posterior, rounding-level:
+        // at most 3.4e-6° on BROAD).
+        (&["--frame", "enu"], 6_722_682, 0x4853_290f_3d07_e0ee),
         (
             &["--frame", "enu", "--smooth"],
             // Session 6: the smoother's forward pass has the Bayesian heading update.
-            6_738_129,
-            0xe255_6f61_5d5b_257f,
+            6_737_867,
+            0x1578_2c05_802d_7047,
         ),
         (&["--filter", "madgwick"], 4_814_669, 0x91cf_5b68_85e1_e29e),
     ];
