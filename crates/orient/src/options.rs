@@ -60,7 +60,7 @@ fn opt_in(style: OptionStyle, name: &str) -> String {
 }
 
 /// An option with its value: `--units t=ms` or `units="t=ms"`, `--rate 100` or `rate_hz=100`
-/// (numbers bare), `--set k=v` or `settings={"k": v}`.
+/// (numbers and placeholders such as `FILE` bare), `--set k=v` or `settings={"k": v}`.
 pub fn opt_val(name: &str, value: impl Display) -> String {
     opt_val_in(option_style(), name, &value.to_string())
 }
@@ -72,7 +72,12 @@ fn opt_val_in(style: OptionStyle, name: &str, v: &str) -> String {
             Some((k, x)) => format!("settings={{\"{k}\": {x}}}"),
             None => format!("settings={{\"{v}\": …}}"),
         },
-        OptionStyle::Python if v.parse::<f64>().is_ok() => format!("{}={v}", keyword(name)),
+        // A number, or a placeholder (`FILE`, `HZ`), bare.
+        OptionStyle::Python
+            if v.parse::<f64>().is_ok() || v.chars().all(|c| c.is_ascii_uppercase()) =>
+        {
+            format!("{}={v}", keyword(name))
+        }
         OptionStyle::Python => format!("{}=\"{v}\"", keyword(name)),
     }
 }
@@ -109,7 +114,12 @@ mod tests {
         assert_eq!(opt_in(Python, "points-per-decade"), "points_per_decade");
         assert_eq!(opt_val_in(Python, "rate", "100"), "rate_hz=100");
         assert_eq!(opt_val_in(Python, "units", "t=ms"), "units=\"t=ms\"");
-        assert_eq!(opt_val_in(Python, "cal", "FILE"), "cal=\"FILE\"");
+        assert_eq!(opt_val_in(Python, "cal", "FILE"), "cal=FILE");
+        assert_eq!(opt_val_in(Python, "rate", "HZ"), "rate_hz=HZ");
+        assert_eq!(
+            opt_val_in(Python, "columns", "acc=PREFIX"),
+            "columns=\"acc=PREFIX\""
+        );
         assert_eq!(
             opt_val_in(Python, "set", "mag_delay_s=0.0103"),
             "settings={\"mag_delay_s\": 0.0103}"
