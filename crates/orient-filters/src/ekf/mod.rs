@@ -157,7 +157,7 @@ impl<T: Real> Params<T> {
         let g: T = c(s.gravity_m_s2);
         let acc_outlier: T = c(s.acc_outlier_g * s.gravity_m_s2);
         Self {
-            g: c(s.gravity_m_s2),
+            g,
             up,
             up_s: up.z,
             psi_ref: c(libm_atan2(mref.y, mref.x)),
