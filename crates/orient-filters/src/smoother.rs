@@ -344,8 +344,10 @@ fn backward_step<T: Real>(
         }
     }
     // Cᵀ = P_pred⁻¹ Φ P_upd (both covariances symmetric).
-    let chol = next.p_pred.cholesky()?;
-    let ct = chol.solve(&phi_p);
+    let mut ct = phi_p;
+    if !solve_spd6(&next.p_pred, &mut ct) {
+        return None;
+    }
     let c = ct.transpose();
     let dtheta = log_small(&(q_s * next.q_pred.inverse()));
     let db = b_s - next.b_pred;
@@ -370,6 +372,65 @@ fn backward_step<T: Real>(
     }
     let ok = dx.iter().all(|x| x.is_finite()) && p.iter().all(|x| x.is_finite());
     ok.then_some((q, b, p))
+}
+
+/// Solves `A X = B` in place (`b` becomes `X`) for a symmetric positive definite 6×6 `A`, of
+/// which only the lower triangle is read: the Cholesky factorisation `A = L Lᵀ` column by
+/// column (the gaxpy form), then per column of `B` the forward substitution `L Y = B` and the
+/// back substitution `Lᵀ X = Y` (G. H. Golub, C. F. Van Loan, *Matrix Computations*, 4th ed.,
+/// 2013, § 4.2 and § 3.1). `false` (with `b` garbage) when `A` is not positive definite: a
+/// pivot not above zero, or NaN.
+///
+/// The operations are those of nalgebra's `Cholesky::new` and `Cholesky::solve` in the same
+/// order (every sum term by term from the same start, divisions by the diagonal), so the
+/// result is the same bit for bit, with the sizes fixed at compile time instead of the
+/// generic views and iterators.
+#[inline(always)]
+#[allow(clippy::neg_cmp_op_on_partial_ord)] // `!(d > 0)` is meant: NaN fails
+fn solve_spd6<T: Real>(a: &Mat6<T>, b: &mut Mat6<T>) -> bool {
+    let a = &a.data.0; // column-major: a[j][i] = A(i, j)
+    // l[j][i] = L(i, j), i ≥ j.
+    let mut l = [[T::zero(); 6]; 6];
+    for j in 0..6 {
+        for i in j..6 {
+            let mut v = a[j][i];
+            for lk in &l[..j] {
+                v -= lk[j] * lk[i];
+            }
+            l[j][i] = v;
+        }
+        let d = l[j][j];
+        // nalgebra's test: not zero, and a square root (`d ≥ 0`; NaN fails).
+        if !(d > T::zero()) {
+            return false;
+        }
+        let d = d.sqrt();
+        l[j][j] = d;
+        for x in &mut l[j][j + 1..] {
+            *x /= d;
+        }
+    }
+    let x = &mut b.data.0;
+    for col in x.iter_mut() {
+        // L y = b, y in place.
+        for r in 0..6 {
+            let mut v = col[r];
+            for i in 0..r {
+                v -= l[i][r] * col[i];
+            }
+            col[r] = v / l[r][r];
+        }
+        // Lᵀ x = y: the dot product of the rows below starts from zero as nalgebra's does
+        // (`0 + p` is not `p` for p = −0).
+        for r in (0..6).rev() {
+            let mut dot = T::zero();
+            for k in r + 1..6 {
+                dot += l[r][k] * col[k];
+            }
+            col[r] = (col[r] - dot) / l[r][r];
+        }
+    }
+    true
 }
 
 /// `Log(q)`, the rotation vector of a unit quaternion: for the small rotations between the
@@ -623,6 +684,50 @@ mod tests {
                 }
             }
         }
+    }
+
+    #[test]
+    fn solve_spd6_is_nalgebras_cholesky_solve_bit_for_bit() {
+        let mut rng = Rng::new(5);
+        for scale in [1e-12, 1e-6, 1.0, 1e3] {
+            for _ in 0..200 {
+                // A Gram matrix plus a small diagonal: symmetric positive definite, with
+                // correlations; exact zeros in one row and column as after a heading reset.
+                let mut g = Mat6::<f64>::zeros();
+                for v in g.iter_mut() {
+                    *v = rng.normal();
+                }
+                let mut a = (g * g.transpose() + Mat6::identity() * 1e-3) * scale;
+                if rng.normal() > 0.0 {
+                    for j in 0..6 {
+                        a[(2, j)] = 0.0;
+                        a[(j, 2)] = 0.0;
+                    }
+                    a[(2, 2)] = scale;
+                }
+                let mut b = Mat6::<f64>::zeros();
+                for v in b.iter_mut() {
+                    *v = rng.normal() * scale;
+                }
+                let want = a.cholesky().expect("positive definite").solve(&b);
+                let mut x = b;
+                assert!(solve_spd6(&a, &mut x));
+                let bits = |m: &Mat6<f64>| m.iter().map(|v| v.to_bits()).collect::<Vec<_>>();
+                assert_eq!(bits(&x), bits(&want));
+            }
+        }
+        // Not positive definite, zero, and NaN pivots fail as nalgebra's factorisation does.
+        let mut a = Mat6::<f64>::identity();
+        a[(4, 4)] = -1.0;
+        assert!(a.cholesky().is_none() && !solve_spd6(&a, &mut Mat6::identity()));
+        a[(4, 4)] = 0.0;
+        assert!(a.cholesky().is_none() && !solve_spd6(&a, &mut Mat6::identity()));
+        a[(4, 4)] = f64::NAN;
+        assert!(a.cholesky().is_none() && !solve_spd6(&a, &mut Mat6::identity()));
+        a[(4, 4)] = 1.0;
+        a[(5, 4)] = 1.0;
+        a[(4, 5)] = 1.0;
+        assert!(a.cholesky().is_none() && !solve_spd6(&a, &mut Mat6::identity()));
     }
 
     /// The smallest eigenvalue of `P⁻ − P⁺` of one step, relative to the largest variance.
