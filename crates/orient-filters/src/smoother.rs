@@ -21,7 +21,7 @@
 //! from the future samples.
 
 use crate::ekf::{
-    Ekf, EkfSettings, Mat6, StepRecord, Vec6, exp_small, floors, reported_att_cov, sigma_rpy,
+    Ekf, EkfSettings, Mat6, StepRecord, exp_small, floors, reported_att_cov, sigma_rpy,
     sigma_tilt_heading,
 };
 use alloc::vec::Vec;
@@ -193,12 +193,9 @@ impl<T: Real> Smoothed<T> {
         if !cur.valid {
             return;
         }
-        if !next.valid || next.starts_here {
-            // A new forward chain starts at k+1: k is the end of the previous one.
-            *self = Self::at(cur);
-        } else if let Some((q, b, p)) = backward_step(cur, next, &self.q, &self.b, &self.p) {
-            *self = Self { q, b, p };
-        } else {
+        // A new forward chain starts at k+1 (k is the end of the previous one), or the step
+        // failed: k keeps its filtered state.
+        if !next.valid || next.starts_here || !backward_step(cur, next, self) {
             *self = Self::at(cur);
         }
         if e.flags.initialised {
@@ -322,56 +319,85 @@ pub fn smooth_segmented<T: Real, S: SampleSource<T>>(
     Ok(())
 }
 
-/// One RTS step from the smoothed state at k+1 to k. `None` when the predicted covariance
-/// cannot be factorised or the result is not finite.
-fn backward_step<T: Real>(
-    cur: &StepRecord<T>,
-    next: &StepRecord<T>,
-    q_s: &UnitQuaternion<T>,
-    b_s: &Vector3<T>,
-    p_s: &Mat6<T>,
-) -> Option<(UnitQuaternion<T>, Vector3<T>, Mat6<T>)> {
+/// One RTS step from the smoothed state at k+1 to k, in place: `s` becomes the smoothed state
+/// of k. `false` (with `s` garbage) when the predicted covariance cannot be factorised or the
+/// result is not finite.
+///
+/// The products are written out on the column-major arrays, each sum in the order of
+/// nalgebra's matrix products (term by term from the first product), so the result is that of
+/// `C = Ctᵀ`, `C δ` and `C (P_s − P_pred)` with nalgebra bit for bit, without forming `C` or
+/// copying the state.
+fn backward_step<T: Real>(cur: &StepRecord<T>, next: &StepRecord<T>, s: &mut Smoothed<T>) -> bool {
+    let pu = &cur.p_upd.data.0; // column-major: pu[j][i] = P_upd(i, j)
     // Φ P_upd with Φ = [[I, Φ_θb], [0, I]]: only the attitude rows change.
-    let mut phi_p = cur.p_upd;
-    let ptb = next.phi_theta_b;
-    for c in 0..6 {
-        for r in 0..3 {
-            let mut v = phi_p[(r, c)];
-            for k in 0..3 {
-                v += ptb[(r, k)] * cur.p_upd[(3 + k, c)];
+    let mut ct = cur.p_upd;
+    {
+        let ptb = &next.phi_theta_b.data.0; // ptb[k][r] = Φ_θb(r, k)
+        let x = &mut ct.data.0;
+        for c in 0..6 {
+            for r in 0..3 {
+                let mut v = pu[c][r];
+                for k in 0..3 {
+                    v += ptb[k][r] * pu[c][3 + k];
+                }
+                x[c][r] = v;
             }
-            phi_p[(r, c)] = v;
         }
     }
     // Cᵀ = P_pred⁻¹ Φ P_upd (both covariances symmetric).
-    let mut ct = phi_p;
     if !solve_spd6(&next.p_pred, &mut ct) {
-        return None;
+        return false;
     }
-    let c = ct.transpose();
-    let dtheta = log_small(&(q_s * next.q_pred.inverse()));
-    let db = b_s - next.b_pred;
-    let d = Vec6::new(dtheta.x, dtheta.y, dtheta.z, db.x, db.y, db.z);
-    let dx = c * d;
+    // Column i of Cᵀ is row i of C: c[i][k] = C(i, k).
+    let c = &ct.data.0;
+    let dtheta = log_small(&(s.q * next.q_pred.inverse()));
+    let db = s.b - next.b_pred;
+    let d = [dtheta.x, dtheta.y, dtheta.z, db.x, db.y, db.z];
+    let mut dx = [T::zero(); 6];
+    for (x, ci) in dx.iter_mut().zip(c) {
+        let mut v = ci[0] * d[0];
+        for k in 1..6 {
+            v += ci[k] * d[k];
+        }
+        *x = v;
+    }
     let dq = exp_small(&Vector3::new(dx[0], dx[1], dx[2]));
-    let q = dq * cur.q_upd;
-    let b = cur.b_upd + Vector3::new(dx[3], dx[4], dx[5]);
+    s.q = dq * cur.q_upd;
+    s.b = cur.b_upd + Vector3::new(dx[3], dx[4], dx[5]);
+    // E = C (P_s − P_pred), row-major: e[i][j] = E(i, j).
+    let pp = &next.p_pred.data.0;
+    let ps = &mut s.p.data.0;
+    let mut m = [[T::zero(); 6]; 6];
+    for j in 0..6 {
+        for k in 0..6 {
+            m[j][k] = ps[j][k] - pp[j][k];
+        }
+    }
+    let mut e = [[T::zero(); 6]; 6];
+    for (ei, ci) in e.iter_mut().zip(c) {
+        for (eij, mj) in ei.iter_mut().zip(&m) {
+            let mut v = ci[0] * mj[0];
+            for k in 1..6 {
+                v += ci[k] * mj[k];
+            }
+            *eij = v;
+        }
+    }
     // P_upd + C (P_s − P_pred) Cᵀ, the symmetric result from its upper triangle.
-    let e = c * (p_s - next.p_pred);
-    let mut p = cur.p_upd;
+    let mut finite = dx.iter().fold(true, |f, x| f & x.is_finite());
     for col in 0..6 {
         for row in 0..=col {
             let mut v = T::zero();
             for k in 0..6 {
-                v += e[(row, k)] * c[(col, k)];
+                v += e[row][k] * c[col][k];
             }
-            let v = p[(row, col)] + v;
-            p[(row, col)] = v;
-            p[(col, row)] = v;
+            let v = pu[col][row] + v;
+            finite &= v.is_finite();
+            ps[col][row] = v;
+            ps[row][col] = v;
         }
     }
-    let ok = dx.iter().all(|x| x.is_finite()) && p.iter().all(|x| x.is_finite());
-    ok.then_some((q, b, p))
+    finite
 }
 
 /// Solves `A X = B` in place (`b` becomes `X`) for a symmetric positive definite 6×6 `A`, of
