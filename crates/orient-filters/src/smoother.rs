@@ -74,9 +74,10 @@ impl<T: Real> RtsSmoother<T> {
             r.samples.push(*sample);
             return OrientationFilter::update(&mut self.ekf, sample);
         }
-        let mut rec = StepRecord::default();
-        let e = self.ekf.update_recorded(sample, &mut rec);
-        self.records.push(rec);
+        // The record is written where it is kept (not built on the stack and copied).
+        self.records.push(StepRecord::default());
+        let rec = self.records.last_mut().expect("just pushed");
+        let e = self.ekf.update_recorded(sample, rec);
         self.acc.push(sample.acc);
         self.forward.push(e);
         e
@@ -297,9 +298,9 @@ pub fn smooth_segmented<T: Real, S: SampleSource<T>>(
         let mut next_aid = aids.partition_point(|x| x.0 < a);
         for (i, x) in buf.iter().enumerate() {
             apply_aids(&mut ekf, &mut next_aid, a + i);
-            let mut rec = StepRecord::default();
-            out.push(ekf.update_recorded(x, &mut rec));
-            records.push(rec);
+            records.push(StepRecord::default());
+            let rec = records.last_mut().expect("just pushed");
+            out.push(ekf.update_recorded(x, rec));
         }
         let (mut state, last) = match &carry {
             Some((_, s)) => (*s, m),

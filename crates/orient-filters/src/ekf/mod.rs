@@ -659,6 +659,14 @@ impl<T: Real> Ekf<T> {
         rec.valid = self.initialised;
     }
 
+    /// Records the predicted state alone (without the copy of the covariance into the
+    /// updated one that [`Self::record_now`] makes).
+    fn record_pred(&self, rec: &mut StepRecord<T>) {
+        rec.q_pred = self.q;
+        rec.b_pred = self.bias;
+        rec.p_pred = self.cov;
+    }
+
     fn step(&mut self, s: &ImuSample<T>, mut rec: Option<&mut StepRecord<T>>) -> Estimate<T> {
         let mut flags = FilterFlags::default();
         let fin = |v: &Vector3<T>| all_finite(v.as_slice());
@@ -774,7 +782,9 @@ impl<T: Real> Ekf<T> {
             }
         }
         if let Some(r) = rec.as_deref_mut() {
-            self.record_now(r, true);
+            // The updated state is recorded at the end of the step (every path from here
+            // records it).
+            self.record_pred(r);
         }
 
         let settle = if self.time_since_init_s < self.p.settle_s {
