@@ -74,6 +74,22 @@ impl<T: Real> RtsSmoother<T> {
             r.samples.push(*sample);
             return OrientationFilter::update(&mut self.ekf, sample);
         }
+        self.record(sample)
+    }
+
+    /// [`Self::push`] for a caller that does not want the estimate: the delay-learning pass
+    /// only updates the filter's state.
+    fn push_quiet(&mut self, sample: &ImuSample<T>) {
+        if let Some(r) = self.replay.as_mut() {
+            r.samples.push(*sample);
+            self.ekf.update_state(sample);
+        } else {
+            self.record(sample);
+        }
+    }
+
+    /// A step of the pass that is smoothed: its record, specific force and estimate are kept.
+    fn record(&mut self, sample: &ImuSample<T>) -> Estimate<T> {
         // The record is written where it is kept (not built on the stack and copied).
         self.records.push(StepRecord::default());
         let rec = self.records.last_mut().expect("just pushed");
@@ -120,7 +136,7 @@ impl<T: Real> RtsSmoother<T> {
                 while let Some((_, t, v)) = next_aid.next_if(|a| a.0 <= k) {
                     again.aid_velocity(*t, *v);
                 }
-                again.push(x);
+                again.record(x);
             }
             self = again;
         }
@@ -280,7 +296,7 @@ pub fn smooth_segmented<T: Real, S: SampleSource<T>>(
         src.read(a, seg.min(n - a), &mut buf)?;
         for (i, x) in buf.iter().enumerate() {
             apply_aids(&mut ekf, &mut next_aid, a + i);
-            OrientationFilter::update(&mut ekf, x);
+            ekf.update_state(x);
         }
     }
     // The backward pass, segment by segment from the last.
@@ -488,7 +504,7 @@ pub fn smooth<T: Real>(settings: EkfSettings, samples: &[ImuSample<T>]) -> Vec<E
         }
     }
     for x in samples {
-        s.push(x);
+        s.push_quiet(x);
     }
     s.finish()
 }
@@ -614,6 +630,13 @@ mod tests {
         assert!(learnt.mag_delay_s.is_finite());
         assert_eq!(segmented(learnt, &samples, &aids, 500), want);
         assert!(segmented(learnt, &[], &aids[..0], 500).is_empty());
+        // `smooth` (whose delay-learning pass only updates the state) is `push` and `finish`.
+        for settings in [fixed, online] {
+            assert_eq!(
+                smooth(settings, &samples),
+                in_memory(settings, &samples, &[])
+            );
+        }
     }
 
     fn smoother_beats_filter<T: Real>(acc_amp: f64) {

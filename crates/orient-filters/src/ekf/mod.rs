@@ -644,7 +644,25 @@ impl<T: Real> Ekf<T> {
         sample: &ImuSample<T>,
         record: &mut StepRecord<T>,
     ) -> Estimate<T> {
-        self.step(sample, Some(record))
+        let flags = self.step(sample, Some(record));
+        self.report(flags)
+    }
+
+    /// Processes one sample like [`OrientationFilter::update`] without building its estimate,
+    /// for passes whose estimates are not used (the smoother's pass that learns the
+    /// magnetometer delay, its checkpointing pass): the state afterwards is the same.
+    pub fn update_state(&mut self, sample: &ImuSample<T>) {
+        self.step(sample, None);
+    }
+
+    /// The estimate of the last step with its `flags`: that of the current state and the
+    /// sample it was built from, or the uninitialised one before the first (the state an
+    /// ignored or rejected sample leaves unchanged).
+    fn report(&self, flags: FilterFlags) -> Estimate<T> {
+        match self.last_acc {
+            Some(acc) => self.estimate(&acc, flags),
+            None => crate::support::uninitialised(self.settings.frame, flags),
+        }
     }
 
     fn record_now(&self, rec: &mut StepRecord<T>, pred: bool) {
@@ -667,7 +685,8 @@ impl<T: Real> Ekf<T> {
         rec.p_pred = self.cov;
     }
 
-    fn step(&mut self, s: &ImuSample<T>, mut rec: Option<&mut StepRecord<T>>) -> Estimate<T> {
+    /// One step of the filter; returns the flags of its estimate ([`Self::report`]).
+    fn step(&mut self, s: &ImuSample<T>, mut rec: Option<&mut StepRecord<T>>) -> FilterFlags {
         let mut flags = FilterFlags::default();
         let fin = |v: &Vector3<T>| all_finite(v.as_slice());
         if !(s.t_s.is_finite() && fin(&s.gyr) && fin(&s.acc)) {
@@ -986,22 +1005,20 @@ impl<T: Real> Ekf<T> {
         self.finish(s, flags)
     }
 
-    /// Returns the previous estimate with `flags` (and records a step without transition).
+    /// A step that leaves the state unchanged: the previous estimate is reported with `flags`
+    /// (and a step without transition is recorded).
     fn unchanged(
         &mut self,
         mut flags: FilterFlags,
         rec: Option<&mut StepRecord<T>>,
-    ) -> Estimate<T> {
+    ) -> FilterFlags {
         flags.initialised = self.initialised;
         if let Some(r) = rec {
             self.record_now(r, true);
             r.phi_theta_b = Matrix3::zeros();
             r.starts_here = false;
         }
-        match self.last_acc {
-            Some(acc) => self.estimate(&acc, flags),
-            None => crate::support::uninitialised(self.settings.frame, flags),
-        }
+        flags
     }
 
     /// Tilt from the accelerometer, heading from the magnetometer (if any).
@@ -1596,11 +1613,12 @@ impl<T: Real> Ekf<T> {
         }
     }
 
-    /// Builds the estimate of the current state.
-    fn finish(&mut self, s: &ImuSample<T>, flags: FilterFlags) -> Estimate<T> {
+    /// Ends a step that changed the state: `R(q)` for the next transition and the output,
+    /// and the sample the estimate is built from ([`Self::report`]).
+    fn finish(&mut self, s: &ImuSample<T>, flags: FilterFlags) -> FilterFlags {
         self.rot = self.q.to_rotation_matrix().into_inner();
         self.last_acc = Some(s.acc);
-        self.estimate(&s.acc, flags)
+        flags
     }
 
     /// The estimate of the current state (`rot` set by `finish`) for a sample of specific
@@ -1713,7 +1731,8 @@ impl<T: Real> OrientationFilter<T> for Ekf<T> {
     }
 
     fn update(&mut self, sample: &ImuSample<T>) -> Estimate<T> {
-        self.step(sample, None)
+        let flags = self.step(sample, None);
+        self.report(flags)
     }
 
     fn reset(&mut self) {
