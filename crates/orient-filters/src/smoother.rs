@@ -21,7 +21,7 @@
 //! from the future samples.
 
 use crate::ekf::{
-    Ekf, EkfSettings, Mat6, StepRecord, Vec6, exp_small, floors, reported_att_cov, sigma_rpy,
+    Ekf, EkfSettings, Mat6, StepRecord, exp_small, floors, reported_att_cov, sigma_rpy,
     sigma_tilt_heading,
 };
 use alloc::vec::Vec;
@@ -74,9 +74,26 @@ impl<T: Real> RtsSmoother<T> {
             r.samples.push(*sample);
             return OrientationFilter::update(&mut self.ekf, sample);
         }
-        let mut rec = StepRecord::default();
-        let e = self.ekf.update_recorded(sample, &mut rec);
-        self.records.push(rec);
+        self.record(sample)
+    }
+
+    /// [`Self::push`] for a caller that does not want the estimate: the delay-learning pass
+    /// only updates the filter's state.
+    fn push_quiet(&mut self, sample: &ImuSample<T>) {
+        if let Some(r) = self.replay.as_mut() {
+            r.samples.push(*sample);
+            self.ekf.update_state(sample);
+        } else {
+            self.record(sample);
+        }
+    }
+
+    /// A step of the pass that is smoothed: its record, specific force and estimate are kept.
+    fn record(&mut self, sample: &ImuSample<T>) -> Estimate<T> {
+        // The record is written where it is kept (not built on the stack and copied).
+        self.records.push(StepRecord::default());
+        let rec = self.records.last_mut().expect("just pushed");
+        let e = self.ekf.update_recorded(sample, rec);
         self.acc.push(sample.acc);
         self.forward.push(e);
         e
@@ -119,7 +136,7 @@ impl<T: Real> RtsSmoother<T> {
                 while let Some((_, t, v)) = next_aid.next_if(|a| a.0 <= k) {
                     again.aid_velocity(*t, *v);
                 }
-                again.push(x);
+                again.record(x);
             }
             self = again;
         }
@@ -193,12 +210,9 @@ impl<T: Real> Smoothed<T> {
         if !cur.valid {
             return;
         }
-        if !next.valid || next.starts_here {
-            // A new forward chain starts at k+1: k is the end of the previous one.
-            *self = Self::at(cur);
-        } else if let Some((q, b, p)) = backward_step(cur, next, &self.q, &self.b, &self.p) {
-            *self = Self { q, b, p };
-        } else {
+        // A new forward chain starts at k+1 (k is the end of the previous one), or the step
+        // failed: k keeps its filtered state.
+        if !next.valid || next.starts_here || !backward_step(cur, next, self) {
             *self = Self::at(cur);
         }
         if e.flags.initialised {
@@ -282,7 +296,7 @@ pub fn smooth_segmented<T: Real, S: SampleSource<T>>(
         src.read(a, seg.min(n - a), &mut buf)?;
         for (i, x) in buf.iter().enumerate() {
             apply_aids(&mut ekf, &mut next_aid, a + i);
-            OrientationFilter::update(&mut ekf, x);
+            ekf.update_state(x);
         }
     }
     // The backward pass, segment by segment from the last.
@@ -300,9 +314,9 @@ pub fn smooth_segmented<T: Real, S: SampleSource<T>>(
         let mut next_aid = aids.partition_point(|x| x.0 < a);
         for (i, x) in buf.iter().enumerate() {
             apply_aids(&mut ekf, &mut next_aid, a + i);
-            let mut rec = StepRecord::default();
-            out.push(ekf.update_recorded(x, &mut rec));
-            records.push(rec);
+            records.push(StepRecord::default());
+            let rec = records.last_mut().expect("just pushed");
+            out.push(ekf.update_recorded(x, rec));
         }
         let (mut state, last) = match &carry {
             Some((_, s)) => (*s, m),
@@ -322,54 +336,144 @@ pub fn smooth_segmented<T: Real, S: SampleSource<T>>(
     Ok(())
 }
 
-/// One RTS step from the smoothed state at k+1 to k. `None` when the predicted covariance
-/// cannot be factorised or the result is not finite.
-fn backward_step<T: Real>(
-    cur: &StepRecord<T>,
-    next: &StepRecord<T>,
-    q_s: &UnitQuaternion<T>,
-    b_s: &Vector3<T>,
-    p_s: &Mat6<T>,
-) -> Option<(UnitQuaternion<T>, Vector3<T>, Mat6<T>)> {
+/// One RTS step from the smoothed state at k+1 to k, in place: `s` becomes the smoothed state
+/// of k. `false` (with `s` garbage) when the predicted covariance cannot be factorised or the
+/// result is not finite.
+///
+/// The products are written out on the column-major arrays, each sum in the order of
+/// nalgebra's matrix products (term by term from the first product), so the result is that of
+/// `C = Ctᵀ`, `C δ` and `C (P_s − P_pred)` with nalgebra bit for bit, without forming `C` or
+/// copying the state.
+fn backward_step<T: Real>(cur: &StepRecord<T>, next: &StepRecord<T>, s: &mut Smoothed<T>) -> bool {
+    let pu = &cur.p_upd.data.0; // column-major: pu[j][i] = P_upd(i, j)
     // Φ P_upd with Φ = [[I, Φ_θb], [0, I]]: only the attitude rows change.
-    let mut phi_p = cur.p_upd;
-    let ptb = next.phi_theta_b;
-    for c in 0..6 {
-        for r in 0..3 {
-            let mut v = phi_p[(r, c)];
-            for k in 0..3 {
-                v += ptb[(r, k)] * cur.p_upd[(3 + k, c)];
+    let mut ct = cur.p_upd;
+    {
+        let ptb = &next.phi_theta_b.data.0; // ptb[k][r] = Φ_θb(r, k)
+        let x = &mut ct.data.0;
+        for c in 0..6 {
+            for r in 0..3 {
+                let mut v = pu[c][r];
+                for k in 0..3 {
+                    v += ptb[k][r] * pu[c][3 + k];
+                }
+                x[c][r] = v;
             }
-            phi_p[(r, c)] = v;
         }
     }
     // Cᵀ = P_pred⁻¹ Φ P_upd (both covariances symmetric).
-    let chol = next.p_pred.cholesky()?;
-    let ct = chol.solve(&phi_p);
-    let c = ct.transpose();
-    let dtheta = log_small(&(q_s * next.q_pred.inverse()));
-    let db = b_s - next.b_pred;
-    let d = Vec6::new(dtheta.x, dtheta.y, dtheta.z, db.x, db.y, db.z);
-    let dx = c * d;
+    if !solve_spd6(&next.p_pred, &mut ct) {
+        return false;
+    }
+    // Column i of Cᵀ is row i of C: c[i][k] = C(i, k).
+    let c = &ct.data.0;
+    let dtheta = log_small(&(s.q * next.q_pred.inverse()));
+    let db = s.b - next.b_pred;
+    let d = [dtheta.x, dtheta.y, dtheta.z, db.x, db.y, db.z];
+    let mut dx = [T::zero(); 6];
+    for (x, ci) in dx.iter_mut().zip(c) {
+        let mut v = ci[0] * d[0];
+        for k in 1..6 {
+            v += ci[k] * d[k];
+        }
+        *x = v;
+    }
     let dq = exp_small(&Vector3::new(dx[0], dx[1], dx[2]));
-    let q = dq * cur.q_upd;
-    let b = cur.b_upd + Vector3::new(dx[3], dx[4], dx[5]);
+    s.q = dq * cur.q_upd;
+    s.b = cur.b_upd + Vector3::new(dx[3], dx[4], dx[5]);
+    // E = C (P_s − P_pred), row-major: e[i][j] = E(i, j).
+    let pp = &next.p_pred.data.0;
+    let ps = &mut s.p.data.0;
+    let mut m = [[T::zero(); 6]; 6];
+    for j in 0..6 {
+        for k in 0..6 {
+            m[j][k] = ps[j][k] - pp[j][k];
+        }
+    }
+    let mut e = [[T::zero(); 6]; 6];
+    for (ei, ci) in e.iter_mut().zip(c) {
+        for (eij, mj) in ei.iter_mut().zip(&m) {
+            let mut v = ci[0] * mj[0];
+            for k in 1..6 {
+                v += ci[k] * mj[k];
+            }
+            *eij = v;
+        }
+    }
     // P_upd + C (P_s − P_pred) Cᵀ, the symmetric result from its upper triangle.
-    let e = c * (p_s - next.p_pred);
-    let mut p = cur.p_upd;
+    let mut finite = dx.iter().fold(true, |f, x| f & x.is_finite());
     for col in 0..6 {
         for row in 0..=col {
             let mut v = T::zero();
             for k in 0..6 {
-                v += e[(row, k)] * c[(col, k)];
+                v += e[row][k] * c[col][k];
             }
-            let v = p[(row, col)] + v;
-            p[(row, col)] = v;
-            p[(col, row)] = v;
+            let v = pu[col][row] + v;
+            finite &= v.is_finite();
+            ps[col][row] = v;
+            ps[row][col] = v;
         }
     }
-    let ok = dx.iter().all(|x| x.is_finite()) && p.iter().all(|x| x.is_finite());
-    ok.then_some((q, b, p))
+    finite
+}
+
+/// Solves `A X = B` in place (`b` becomes `X`) for a symmetric positive definite 6×6 `A`, of
+/// which only the lower triangle is read: the Cholesky factorisation `A = L Lᵀ` column by
+/// column (the gaxpy form), then per column of `B` the forward substitution `L Y = B` and the
+/// back substitution `Lᵀ X = Y` (G. H. Golub, C. F. Van Loan, *Matrix Computations*, 4th ed.,
+/// 2013, § 4.2 and § 3.1). `false` (with `b` garbage) when `A` is not positive definite: a
+/// pivot not above zero, or NaN.
+///
+/// The operations are those of nalgebra's `Cholesky::new` and `Cholesky::solve` in the same
+/// order (every sum term by term from the same start, divisions by the diagonal), so the
+/// result is the same bit for bit, with the sizes fixed at compile time instead of the
+/// generic views and iterators.
+#[inline(always)]
+#[allow(clippy::neg_cmp_op_on_partial_ord)] // `!(d > 0)` is meant: NaN fails
+fn solve_spd6<T: Real>(a: &Mat6<T>, b: &mut Mat6<T>) -> bool {
+    let a = &a.data.0; // column-major: a[j][i] = A(i, j)
+    // l[j][i] = L(i, j), i ≥ j.
+    let mut l = [[T::zero(); 6]; 6];
+    for j in 0..6 {
+        for i in j..6 {
+            let mut v = a[j][i];
+            for lk in &l[..j] {
+                v -= lk[j] * lk[i];
+            }
+            l[j][i] = v;
+        }
+        let d = l[j][j];
+        // nalgebra's test: not zero, and a square root (`d ≥ 0`; NaN fails).
+        if !(d > T::zero()) {
+            return false;
+        }
+        let d = d.sqrt();
+        l[j][j] = d;
+        for x in &mut l[j][j + 1..] {
+            *x /= d;
+        }
+    }
+    let x = &mut b.data.0;
+    for col in x.iter_mut() {
+        // L y = b, y in place.
+        for r in 0..6 {
+            let mut v = col[r];
+            for i in 0..r {
+                v -= l[i][r] * col[i];
+            }
+            col[r] = v / l[r][r];
+        }
+        // Lᵀ x = y: the dot product of the rows below starts from zero as nalgebra's does
+        // (`0 + p` is not `p` for p = −0).
+        for r in (0..6).rev() {
+            let mut dot = T::zero();
+            for k in r + 1..6 {
+                dot += l[r][k] * col[k];
+            }
+            col[r] = (col[r] - dot) / l[r][r];
+        }
+    }
+    true
 }
 
 /// `Log(q)`, the rotation vector of a unit quaternion: for the small rotations between the
@@ -400,7 +504,7 @@ pub fn smooth<T: Real>(settings: EkfSettings, samples: &[ImuSample<T>]) -> Vec<E
         }
     }
     for x in samples {
-        s.push(x);
+        s.push_quiet(x);
     }
     s.finish()
 }
@@ -526,6 +630,13 @@ mod tests {
         assert!(learnt.mag_delay_s.is_finite());
         assert_eq!(segmented(learnt, &samples, &aids, 500), want);
         assert!(segmented(learnt, &[], &aids[..0], 500).is_empty());
+        // `smooth` (whose delay-learning pass only updates the state) is `push` and `finish`.
+        for settings in [fixed, online] {
+            assert_eq!(
+                smooth(settings, &samples),
+                in_memory(settings, &samples, &[])
+            );
+        }
     }
 
     fn smoother_beats_filter<T: Real>(acc_amp: f64) {
@@ -623,6 +734,50 @@ mod tests {
                 }
             }
         }
+    }
+
+    #[test]
+    fn solve_spd6_is_nalgebras_cholesky_solve_bit_for_bit() {
+        let mut rng = Rng::new(5);
+        for scale in [1e-12, 1e-6, 1.0, 1e3] {
+            for _ in 0..200 {
+                // A Gram matrix plus a small diagonal: symmetric positive definite, with
+                // correlations; exact zeros in one row and column as after a heading reset.
+                let mut g = Mat6::<f64>::zeros();
+                for v in g.iter_mut() {
+                    *v = rng.normal();
+                }
+                let mut a = (g * g.transpose() + Mat6::identity() * 1e-3) * scale;
+                if rng.normal() > 0.0 {
+                    for j in 0..6 {
+                        a[(2, j)] = 0.0;
+                        a[(j, 2)] = 0.0;
+                    }
+                    a[(2, 2)] = scale;
+                }
+                let mut b = Mat6::<f64>::zeros();
+                for v in b.iter_mut() {
+                    *v = rng.normal() * scale;
+                }
+                let want = a.cholesky().expect("positive definite").solve(&b);
+                let mut x = b;
+                assert!(solve_spd6(&a, &mut x));
+                let bits = |m: &Mat6<f64>| m.iter().map(|v| v.to_bits()).collect::<Vec<_>>();
+                assert_eq!(bits(&x), bits(&want));
+            }
+        }
+        // Not positive definite, zero, and NaN pivots fail as nalgebra's factorisation does.
+        let mut a = Mat6::<f64>::identity();
+        a[(4, 4)] = -1.0;
+        assert!(a.cholesky().is_none() && !solve_spd6(&a, &mut Mat6::identity()));
+        a[(4, 4)] = 0.0;
+        assert!(a.cholesky().is_none() && !solve_spd6(&a, &mut Mat6::identity()));
+        a[(4, 4)] = f64::NAN;
+        assert!(a.cholesky().is_none() && !solve_spd6(&a, &mut Mat6::identity()));
+        a[(4, 4)] = 1.0;
+        a[(5, 4)] = 1.0;
+        a[(4, 5)] = 1.0;
+        assert!(a.cholesky().is_none() && !solve_spd6(&a, &mut Mat6::identity()));
     }
 
     /// The smallest eigenvalue of `P⁻ − P⁺` of one step, relative to the largest variance.
