@@ -24,6 +24,7 @@ use crate::ekf::{
     Ekf, EkfSettings, Mat6, StepRecord, exp_small, floors, reported_att_cov, sigma_rpy,
     sigma_tilt_heading,
 };
+use crate::support::uninitialised;
 use alloc::vec::Vec;
 use nalgebra::{UnitQuaternion, Vector3};
 use orient_core::filter::{Estimate, OrientationFilter};
@@ -41,6 +42,10 @@ pub struct RtsSmoother<T: Real> {
     /// [`Self::finish`] runs the forward pass again with the delay the first pass ended on,
     /// so that the whole log is smoothed with the delay learnt from the log itself.
     replay: Option<Replay<T>>,
+    /// The pass that is smoothed was recorded by [`record_lean`] (for [`smooth`], or the
+    /// second pass of [`Self::finish`]): `forward` holds the estimates only where the
+    /// backward pass does not write them.
+    lean: bool,
 }
 
 /// What [`RtsSmoother::finish`] needs to run the forward pass again.
@@ -63,6 +68,7 @@ impl<T: Real> RtsSmoother<T> {
                 samples: Vec::new(),
                 aids: Vec::new(),
             }),
+            lean: false,
         }
     }
 
@@ -84,7 +90,9 @@ impl<T: Real> RtsSmoother<T> {
             r.samples.push(*sample);
             self.ekf.update_state(sample);
         } else {
-            self.record(sample);
+            self.lean = true;
+            record_lean(&mut self.ekf, sample, &mut self.records, &mut self.forward);
+            self.acc.push(sample.acc);
         }
     }
 
@@ -136,8 +144,10 @@ impl<T: Real> RtsSmoother<T> {
                 while let Some((_, t, v)) = next_aid.next_if(|a| a.0 <= k) {
                     again.aid_velocity(*t, *v);
                 }
-                again.record(x);
+                record_lean(&mut again.ekf, x, &mut again.records, &mut again.forward);
+                again.acc.push(x.acc);
             }
+            again.lean = true;
             self = again;
         }
         let n = self.records.len();
@@ -145,6 +155,9 @@ impl<T: Real> RtsSmoother<T> {
         let mut out = self.forward;
         if n == 0 {
             return out;
+        }
+        if self.lean {
+            finish_lean(&self.ekf, &mut out);
         }
         let out_ctx = Output::new(&settings);
         let mut state = Smoothed::at(&self.records[n - 1]);
@@ -160,6 +173,39 @@ impl<T: Real> RtsSmoother<T> {
     /// is learnt online), for [`smooth_segmented`] to go on with when a log outgrows memory.
     pub fn into_filter(self) -> Ekf<T> {
         self.ekf
+    }
+}
+
+/// A step of a recorded pass whose forward estimates are not returned (only the smoothed
+/// ones are): its record is pushed onto `records`, and onto `out` its estimate where the
+/// backward pass does not write it. A step with a state (`flags.initialised`, exactly when
+/// `rec.valid`) gets the uninitialised estimate with its flags, which [`Smoothed::step_back`]
+/// overwrites but for the frame and the flags (the last sample's, which the backward pass
+/// leaves, is built by [`finish_lean`]); a step without a state gets its forward estimate,
+/// which the backward pass keeps.
+fn record_lean<T: Real>(
+    ekf: &mut Ekf<T>,
+    x: &ImuSample<T>,
+    records: &mut Vec<StepRecord<T>>,
+    out: &mut Vec<Estimate<T>>,
+) {
+    // The record is written where it is kept (not built on the stack and copied).
+    records.push(StepRecord::default());
+    let rec = records.last_mut().expect("just pushed");
+    let flags = ekf.step_recorded(x, rec);
+    debug_assert_eq!(flags.initialised, rec.valid);
+    out.push(if flags.initialised {
+        uninitialised(ekf.settings().frame, flags)
+    } else {
+        ekf.report(flags)
+    });
+}
+
+/// The forward estimate of the last sample of a pass recorded by [`record_lean`] (`ekf` in
+/// the state after it), which the backward pass keeps.
+fn finish_lean<T: Real>(ekf: &Ekf<T>, out: &mut [Estimate<T>]) {
+    if let Some(e) = out.last_mut() {
+        *e = ekf.report(e.flags);
     }
 }
 
@@ -314,13 +360,15 @@ pub fn smooth_segmented<T: Real, S: SampleSource<T>>(
         let mut next_aid = aids.partition_point(|x| x.0 < a);
         for (i, x) in buf.iter().enumerate() {
             apply_aids(&mut ekf, &mut next_aid, a + i);
-            records.push(StepRecord::default());
-            let rec = records.last_mut().expect("just pushed");
-            out.push(ekf.update_recorded(x, rec));
+            record_lean(&mut ekf, x, &mut records, &mut out);
         }
         let (mut state, last) = match &carry {
             Some((_, s)) => (*s, m),
-            None => (Smoothed::at(&records[m - 1]), m - 1),
+            None => {
+                // The last segment: its last sample keeps its forward estimate.
+                finish_lean(&ekf, &mut out);
+                (Smoothed::at(&records[m - 1]), m - 1)
+            }
         };
         for k in (0..last).rev() {
             let next = if k + 1 < m {

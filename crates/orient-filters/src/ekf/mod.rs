@@ -648,6 +648,16 @@ impl<T: Real> Ekf<T> {
         self.report(flags)
     }
 
+    /// [`Self::update_recorded`] without building the estimate: the flags it would have
+    /// ([`Self::report`] builds it from the state afterwards).
+    pub(crate) fn step_recorded(
+        &mut self,
+        sample: &ImuSample<T>,
+        record: &mut StepRecord<T>,
+    ) -> FilterFlags {
+        self.step(sample, Some(record))
+    }
+
     /// Processes one sample like [`OrientationFilter::update`] without building its estimate,
     /// for passes whose estimates are not used (the smoother's pass that learns the
     /// magnetometer delay, its checkpointing pass): the state afterwards is the same.
@@ -658,7 +668,7 @@ impl<T: Real> Ekf<T> {
     /// The estimate of the last step with its `flags`: that of the current state and the
     /// sample it was built from, or the uninitialised one before the first (the state an
     /// ignored or rejected sample leaves unchanged).
-    fn report(&self, flags: FilterFlags) -> Estimate<T> {
+    pub(crate) fn report(&self, flags: FilterFlags) -> Estimate<T> {
         match self.last_acc {
             Some(acc) => self.estimate(&acc, flags),
             None => crate::support::uninitialised(self.settings.frame, flags),
