@@ -375,6 +375,7 @@ pub struct StepRecord<T: Real> {
 }
 
 impl<T: Real> Default for StepRecord<T> {
+    #[inline]
     fn default() -> Self {
         Self {
             q_pred: UnitQuaternion::identity(),
