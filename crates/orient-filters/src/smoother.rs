@@ -194,11 +194,11 @@ fn record_lean<T: Real>(
     let rec = records.last_mut().expect("just pushed");
     let flags = ekf.step_recorded(x, rec);
     debug_assert_eq!(flags.initialised, rec.valid);
-    out.push(if flags.initialised {
-        uninitialised(ekf.settings().frame, flags)
-    } else {
-        ekf.report(flags)
-    });
+    // Built in place (a constant), then replaced in the rare step without a state.
+    out.push(uninitialised(ekf.settings().frame, flags));
+    if !flags.initialised {
+        *out.last_mut().expect("just pushed") = ekf.report(flags);
+    }
 }
 
 /// The forward estimate of the last sample of a pass recorded by [`record_lean`] (`ekf` in
