@@ -676,24 +676,29 @@ impl<T: Real> Ekf<T> {
         }
     }
 
+    /// Records the current state as the updated one (and as the predicted one with `pred`).
+    /// Not inlined, as [`Self::record_pred`]: the copies out of line keep the step's code
+    /// for the causal filter (without a record) as compact as without them.
+    #[inline(never)]
     fn record_now(&self, rec: &mut StepRecord<T>, pred: bool) {
         if pred {
             rec.q_pred = self.q;
             rec.b_pred = self.bias;
-            rec.p_pred = self.cov;
+            copy_cov(&mut rec.p_pred, &self.cov);
         }
         rec.q_upd = self.q;
         rec.b_upd = self.bias;
-        rec.p_upd = self.cov;
+        copy_cov(&mut rec.p_upd, &self.cov);
         rec.valid = self.initialised;
     }
 
     /// Records the predicted state alone (without the copy of the covariance into the
     /// updated one that [`Self::record_now`] makes).
+    #[inline(never)]
     fn record_pred(&self, rec: &mut StepRecord<T>) {
         rec.q_pred = self.q;
         rec.b_pred = self.bias;
-        rec.p_pred = self.cov;
+        copy_cov(&mut rec.p_pred, &self.cov);
     }
 
     /// One step of the filter; returns the flags of its estimate ([`Self::report`]).
@@ -1651,6 +1656,16 @@ impl<T: Real> Ekf<T> {
             lin_acc_earth: lin_earth,
             flags,
         }
+    }
+}
+
+/// `*dst = *src` column by column: short copies the compiler writes out, where the whole
+/// matrix (288 bytes in f64) would be a call of `memcpy` (which costs about twice the
+/// instructions).
+#[inline(always)]
+fn copy_cov<T: Real>(dst: &mut Mat6<T>, src: &Mat6<T>) {
+    for (d, s) in dst.data.0.iter_mut().zip(&src.data.0) {
+        *d = *s;
     }
 }
 
