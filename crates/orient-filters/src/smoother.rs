@@ -395,26 +395,25 @@ pub fn smooth_segmented<T: Real, S: SampleSource<T>>(
 fn backward_step<T: Real>(cur: &StepRecord<T>, next: &StepRecord<T>, s: &mut Smoothed<T>) -> bool {
     let pu = &cur.p_upd.data.0; // column-major: pu[j][i] = P_upd(i, j)
     // Φ P_upd with Φ = [[I, Φ_θb], [0, I]]: only the attitude rows change.
-    let mut ct = cur.p_upd;
-    {
-        let ptb = &next.phi_theta_b.data.0; // ptb[k][r] = Φ_θb(r, k)
-        let x = &mut ct.data.0;
-        for c in 0..6 {
-            for r in 0..3 {
-                let mut v = pu[c][r];
-                for k in 0..3 {
-                    v += ptb[k][r] * pu[c][3 + k];
-                }
-                x[c][r] = v;
+    // Column-major, built column by column (no copy of P_upd to start from).
+    let ptb = &next.phi_theta_b.data.0; // ptb[k][r] = Φ_θb(r, k)
+    let mut ct: [[T; 6]; 6] = core::array::from_fn(|c| {
+        let p = &pu[c];
+        let row = |r: usize| {
+            let mut v = p[r];
+            for k in 0..3 {
+                v += ptb[k][r] * p[3 + k];
             }
-        }
-    }
+            v
+        };
+        [row(0), row(1), row(2), p[3], p[4], p[5]]
+    });
     // Cᵀ = P_pred⁻¹ Φ P_upd (both covariances symmetric).
     if !solve_spd6(&next.p_pred, &mut ct) {
         return false;
     }
     // Column i of Cᵀ is row i of C: c[i][k] = C(i, k).
-    let c = &ct.data.0;
+    let c = &ct;
     let dtheta = log_small(&(s.q * next.q_pred.inverse()));
     let db = s.b - next.b_pred;
     let d = [dtheta.x, dtheta.y, dtheta.z, db.x, db.y, db.z];
@@ -465,7 +464,8 @@ fn backward_step<T: Real>(cur: &StepRecord<T>, next: &StepRecord<T>, s: &mut Smo
     finite
 }
 
-/// Solves `A X = B` in place (`b` becomes `X`) for a symmetric positive definite 6×6 `A`, of
+/// Solves `A X = B` in place (`b`, column-major as nalgebra's storage: `b[j][i] = B(i, j)`,
+/// becomes `X`) for a symmetric positive definite 6×6 `A`, of
 /// which only the lower triangle is read: the Cholesky factorisation `A = L Lᵀ` column by
 /// column (the gaxpy form), then per column of `B` the forward substitution `L Y = B` and the
 /// back substitution `Lᵀ X = Y` (G. H. Golub, C. F. Van Loan, *Matrix Computations*, 4th ed.,
@@ -478,7 +478,7 @@ fn backward_step<T: Real>(cur: &StepRecord<T>, next: &StepRecord<T>, s: &mut Smo
 /// generic views and iterators.
 #[inline(always)]
 #[allow(clippy::neg_cmp_op_on_partial_ord)] // `!(d > 0)` is meant: NaN fails
-fn solve_spd6<T: Real>(a: &Mat6<T>, b: &mut Mat6<T>) -> bool {
+fn solve_spd6<T: Real>(a: &Mat6<T>, b: &mut [[T; 6]; 6]) -> bool {
     let a = &a.data.0; // column-major: a[j][i] = A(i, j)
     // l[j][i] = L(i, j), i ≥ j.
     let mut l = [[T::zero(); 6]; 6];
@@ -501,8 +501,7 @@ fn solve_spd6<T: Real>(a: &Mat6<T>, b: &mut Mat6<T>) -> bool {
             *x /= d;
         }
     }
-    let x = &mut b.data.0;
-    for col in x.iter_mut() {
+    for col in b.iter_mut() {
         // L y = b, y in place.
         for r in 0..6 {
             let mut v = col[r];
@@ -809,7 +808,7 @@ mod tests {
                 }
                 let want = a.cholesky().expect("positive definite").solve(&b);
                 let mut x = b;
-                assert!(solve_spd6(&a, &mut x));
+                assert!(solve_spd6(&a, &mut x.data.0));
                 let bits = |m: &Mat6<f64>| m.iter().map(|v| v.to_bits()).collect::<Vec<_>>();
                 assert_eq!(bits(&x), bits(&want));
             }
@@ -817,15 +816,15 @@ mod tests {
         // Not positive definite, zero, and NaN pivots fail as nalgebra's factorisation does.
         let mut a = Mat6::<f64>::identity();
         a[(4, 4)] = -1.0;
-        assert!(a.cholesky().is_none() && !solve_spd6(&a, &mut Mat6::identity()));
+        assert!(a.cholesky().is_none() && !solve_spd6(&a, &mut Mat6::identity().data.0));
         a[(4, 4)] = 0.0;
-        assert!(a.cholesky().is_none() && !solve_spd6(&a, &mut Mat6::identity()));
+        assert!(a.cholesky().is_none() && !solve_spd6(&a, &mut Mat6::identity().data.0));
         a[(4, 4)] = f64::NAN;
-        assert!(a.cholesky().is_none() && !solve_spd6(&a, &mut Mat6::identity()));
+        assert!(a.cholesky().is_none() && !solve_spd6(&a, &mut Mat6::identity().data.0));
         a[(4, 4)] = 1.0;
         a[(5, 4)] = 1.0;
         a[(4, 5)] = 1.0;
-        assert!(a.cholesky().is_none() && !solve_spd6(&a, &mut Mat6::identity()));
+        assert!(a.cholesky().is_none() && !solve_spd6(&a, &mut Mat6::identity().data.0));
     }
 
     /// The smallest eigenvalue of `P⁻ − P⁺` of one step, relative to the largest variance.
