@@ -24,6 +24,7 @@ use crate::ekf::{
     Ekf, EkfSettings, Mat6, StepRecord, exp_small, floors, reported_att_cov, sigma_rpy,
     sigma_tilt_heading,
 };
+use crate::support::uninitialised;
 use alloc::vec::Vec;
 use nalgebra::{UnitQuaternion, Vector3};
 use orient_core::filter::{Estimate, OrientationFilter};
@@ -41,6 +42,10 @@ pub struct RtsSmoother<T: Real> {
     /// [`Self::finish`] runs the forward pass again with the delay the first pass ended on,
     /// so that the whole log is smoothed with the delay learnt from the log itself.
     replay: Option<Replay<T>>,
+    /// The pass that is smoothed was recorded by [`record_lean`] (for [`smooth`], or the
+    /// second pass of [`Self::finish`]): `forward` holds the estimates only where the
+    /// backward pass does not write them.
+    lean: bool,
 }
 
 /// What [`RtsSmoother::finish`] needs to run the forward pass again.
@@ -63,6 +68,7 @@ impl<T: Real> RtsSmoother<T> {
                 samples: Vec::new(),
                 aids: Vec::new(),
             }),
+            lean: false,
         }
     }
 
@@ -84,7 +90,9 @@ impl<T: Real> RtsSmoother<T> {
             r.samples.push(*sample);
             self.ekf.update_state(sample);
         } else {
-            self.record(sample);
+            self.lean = true;
+            record_lean(&mut self.ekf, sample, &mut self.records, &mut self.forward);
+            self.acc.push(sample.acc);
         }
     }
 
@@ -136,8 +144,10 @@ impl<T: Real> RtsSmoother<T> {
                 while let Some((_, t, v)) = next_aid.next_if(|a| a.0 <= k) {
                     again.aid_velocity(*t, *v);
                 }
-                again.record(x);
+                record_lean(&mut again.ekf, x, &mut again.records, &mut again.forward);
+                again.acc.push(x.acc);
             }
+            again.lean = true;
             self = again;
         }
         let n = self.records.len();
@@ -145,6 +155,9 @@ impl<T: Real> RtsSmoother<T> {
         let mut out = self.forward;
         if n == 0 {
             return out;
+        }
+        if self.lean {
+            finish_lean(&self.ekf, &mut out);
         }
         let out_ctx = Output::new(&settings);
         let mut state = Smoothed::at(&self.records[n - 1]);
@@ -160,6 +173,39 @@ impl<T: Real> RtsSmoother<T> {
     /// is learnt online), for [`smooth_segmented`] to go on with when a log outgrows memory.
     pub fn into_filter(self) -> Ekf<T> {
         self.ekf
+    }
+}
+
+/// A step of a recorded pass whose forward estimates are not returned (only the smoothed
+/// ones are): its record is pushed onto `records`, and onto `out` its estimate where the
+/// backward pass does not write it. A step with a state (`flags.initialised`, exactly when
+/// `rec.valid`) gets the uninitialised estimate with its flags, which [`Smoothed::step_back`]
+/// overwrites but for the frame and the flags (the last sample's, which the backward pass
+/// leaves, is built by [`finish_lean`]); a step without a state gets its forward estimate,
+/// which the backward pass keeps.
+fn record_lean<T: Real>(
+    ekf: &mut Ekf<T>,
+    x: &ImuSample<T>,
+    records: &mut Vec<StepRecord<T>>,
+    out: &mut Vec<Estimate<T>>,
+) {
+    // The record is written where it is kept (not built on the stack and copied).
+    records.push(StepRecord::default());
+    let rec = records.last_mut().expect("just pushed");
+    let flags = ekf.step_recorded(x, rec);
+    debug_assert_eq!(flags.initialised, rec.valid);
+    // Built in place (a constant), then replaced in the rare step without a state.
+    out.push(uninitialised(ekf.settings().frame, flags));
+    if !flags.initialised {
+        *out.last_mut().expect("just pushed") = ekf.report(flags);
+    }
+}
+
+/// The forward estimate of the last sample of a pass recorded by [`record_lean`] (`ekf` in
+/// the state after it), which the backward pass keeps.
+fn finish_lean<T: Real>(ekf: &Ekf<T>, out: &mut [Estimate<T>]) {
+    if let Some(e) = out.last_mut() {
+        *e = ekf.report(e.flags);
     }
 }
 
@@ -314,13 +360,15 @@ pub fn smooth_segmented<T: Real, S: SampleSource<T>>(
         let mut next_aid = aids.partition_point(|x| x.0 < a);
         for (i, x) in buf.iter().enumerate() {
             apply_aids(&mut ekf, &mut next_aid, a + i);
-            records.push(StepRecord::default());
-            let rec = records.last_mut().expect("just pushed");
-            out.push(ekf.update_recorded(x, rec));
+            record_lean(&mut ekf, x, &mut records, &mut out);
         }
         let (mut state, last) = match &carry {
             Some((_, s)) => (*s, m),
-            None => (Smoothed::at(&records[m - 1]), m - 1),
+            None => {
+                // The last segment: its last sample keeps its forward estimate.
+                finish_lean(&ekf, &mut out);
+                (Smoothed::at(&records[m - 1]), m - 1)
+            }
         };
         for k in (0..last).rev() {
             let next = if k + 1 < m {
@@ -347,26 +395,25 @@ pub fn smooth_segmented<T: Real, S: SampleSource<T>>(
 fn backward_step<T: Real>(cur: &StepRecord<T>, next: &StepRecord<T>, s: &mut Smoothed<T>) -> bool {
     let pu = &cur.p_upd.data.0; // column-major: pu[j][i] = P_upd(i, j)
     // Φ P_upd with Φ = [[I, Φ_θb], [0, I]]: only the attitude rows change.
-    let mut ct = cur.p_upd;
-    {
-        let ptb = &next.phi_theta_b.data.0; // ptb[k][r] = Φ_θb(r, k)
-        let x = &mut ct.data.0;
-        for c in 0..6 {
-            for r in 0..3 {
-                let mut v = pu[c][r];
-                for k in 0..3 {
-                    v += ptb[k][r] * pu[c][3 + k];
-                }
-                x[c][r] = v;
+    // Column-major, built column by column (no copy of P_upd to start from).
+    let ptb = &next.phi_theta_b.data.0; // ptb[k][r] = Φ_θb(r, k)
+    let mut ct: [[T; 6]; 6] = core::array::from_fn(|c| {
+        let p = &pu[c];
+        let row = |r: usize| {
+            let mut v = p[r];
+            for k in 0..3 {
+                v += ptb[k][r] * p[3 + k];
             }
-        }
-    }
+            v
+        };
+        [row(0), row(1), row(2), p[3], p[4], p[5]]
+    });
     // Cᵀ = P_pred⁻¹ Φ P_upd (both covariances symmetric).
     if !solve_spd6(&next.p_pred, &mut ct) {
         return false;
     }
     // Column i of Cᵀ is row i of C: c[i][k] = C(i, k).
-    let c = &ct.data.0;
+    let c = &ct;
     let dtheta = log_small(&(s.q * next.q_pred.inverse()));
     let db = s.b - next.b_pred;
     let d = [dtheta.x, dtheta.y, dtheta.z, db.x, db.y, db.z];
@@ -417,7 +464,8 @@ fn backward_step<T: Real>(cur: &StepRecord<T>, next: &StepRecord<T>, s: &mut Smo
     finite
 }
 
-/// Solves `A X = B` in place (`b` becomes `X`) for a symmetric positive definite 6×6 `A`, of
+/// Solves `A X = B` in place (`b`, column-major as nalgebra's storage: `b[j][i] = B(i, j)`,
+/// becomes `X`) for a symmetric positive definite 6×6 `A`, of
 /// which only the lower triangle is read: the Cholesky factorisation `A = L Lᵀ` column by
 /// column (the gaxpy form), then per column of `B` the forward substitution `L Y = B` and the
 /// back substitution `Lᵀ X = Y` (G. H. Golub, C. F. Van Loan, *Matrix Computations*, 4th ed.,
@@ -430,7 +478,7 @@ fn backward_step<T: Real>(cur: &StepRecord<T>, next: &StepRecord<T>, s: &mut Smo
 /// generic views and iterators.
 #[inline(always)]
 #[allow(clippy::neg_cmp_op_on_partial_ord)] // `!(d > 0)` is meant: NaN fails
-fn solve_spd6<T: Real>(a: &Mat6<T>, b: &mut Mat6<T>) -> bool {
+fn solve_spd6<T: Real>(a: &Mat6<T>, b: &mut [[T; 6]; 6]) -> bool {
     let a = &a.data.0; // column-major: a[j][i] = A(i, j)
     // l[j][i] = L(i, j), i ≥ j.
     let mut l = [[T::zero(); 6]; 6];
@@ -453,8 +501,7 @@ fn solve_spd6<T: Real>(a: &Mat6<T>, b: &mut Mat6<T>) -> bool {
             *x /= d;
         }
     }
-    let x = &mut b.data.0;
-    for col in x.iter_mut() {
+    for col in b.iter_mut() {
         // L y = b, y in place.
         for r in 0..6 {
             let mut v = col[r];
@@ -761,7 +808,7 @@ mod tests {
                 }
                 let want = a.cholesky().expect("positive definite").solve(&b);
                 let mut x = b;
-                assert!(solve_spd6(&a, &mut x));
+                assert!(solve_spd6(&a, &mut x.data.0));
                 let bits = |m: &Mat6<f64>| m.iter().map(|v| v.to_bits()).collect::<Vec<_>>();
                 assert_eq!(bits(&x), bits(&want));
             }
@@ -769,15 +816,15 @@ mod tests {
         // Not positive definite, zero, and NaN pivots fail as nalgebra's factorisation does.
         let mut a = Mat6::<f64>::identity();
         a[(4, 4)] = -1.0;
-        assert!(a.cholesky().is_none() && !solve_spd6(&a, &mut Mat6::identity()));
+        assert!(a.cholesky().is_none() && !solve_spd6(&a, &mut Mat6::identity().data.0));
         a[(4, 4)] = 0.0;
-        assert!(a.cholesky().is_none() && !solve_spd6(&a, &mut Mat6::identity()));
+        assert!(a.cholesky().is_none() && !solve_spd6(&a, &mut Mat6::identity().data.0));
         a[(4, 4)] = f64::NAN;
-        assert!(a.cholesky().is_none() && !solve_spd6(&a, &mut Mat6::identity()));
+        assert!(a.cholesky().is_none() && !solve_spd6(&a, &mut Mat6::identity().data.0));
         a[(4, 4)] = 1.0;
         a[(5, 4)] = 1.0;
         a[(4, 5)] = 1.0;
-        assert!(a.cholesky().is_none() && !solve_spd6(&a, &mut Mat6::identity()));
+        assert!(a.cholesky().is_none() && !solve_spd6(&a, &mut Mat6::identity().data.0));
     }
 
     /// The smallest eigenvalue of `P⁻ − P⁺` of one step, relative to the largest variance.
