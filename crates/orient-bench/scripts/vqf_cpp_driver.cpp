@@ -11,6 +11,7 @@
 #include "offline_vqf.hpp"
 #include "vqf.hpp"
 
+#include <chrono>
 #include <cmath>
 #include <cstdio>
 #include <cstdlib>
@@ -104,7 +105,11 @@ int main(int argc, char** argv) {
         return 1;
     }
     const double ts = (rows[(n_rows - 1) * 10] - rows[0]) / double(n_rows - 1);
+    // Wall time of the measured region, for a rough comparison (instructions are the stable
+    // figure on a shared machine).
+    const auto t0 = std::chrono::steady_clock::now();
     run_vqf(ts);
-    std::fprintf(stderr, "%zu rows, Ts %.6f s\n", n_rows, ts);
+    const double ns = std::chrono::duration<double, std::nano>(std::chrono::steady_clock::now() - t0).count();
+    std::fprintf(stderr, "%zu rows, Ts %.6f s, %.0f ns/sample\n", n_rows, ts, ns / double(n_rows));
     return 0;
 }
