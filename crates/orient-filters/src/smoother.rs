@@ -238,7 +238,7 @@ impl<T: Real> Smoothed<T> {
         Self {
             q: rec.q_upd,
             b: rec.b_upd,
-            p: rec.p_upd,
+            p: rec.p_upd.to_mat(),
         }
     }
 
@@ -393,9 +393,11 @@ pub fn smooth_segmented<T: Real, S: SampleSource<T>>(
 /// `C = Ctᵀ`, `C δ` and `C (P_s − P_pred)` with nalgebra bit for bit, without forming `C` or
 /// copying the state.
 fn backward_step<T: Real>(cur: &StepRecord<T>, next: &StepRecord<T>, s: &mut Smoothed<T>) -> bool {
-    let pu = &cur.p_upd.data.0; // column-major: pu[j][i] = P_upd(i, j)
+    // The records keep the covariances' lower triangles: both are rebuilt in full here.
+    let pu = cur.p_upd.to_mat();
+    let pu = &pu.data.0; // column-major: pu[j][i] = P_upd(i, j)
     // Φ P_upd with Φ = [[I, Φ_θb], [0, I]]: only the attitude rows change.
-    // Column-major, built column by column (no copy of P_upd to start from).
+    // Column-major, built column by column.
     let ptb = &next.phi_theta_b.data.0; // ptb[k][r] = Φ_θb(r, k)
     let mut ct: [[T; 6]; 6] = core::array::from_fn(|c| {
         let p = &pu[c];
@@ -409,7 +411,8 @@ fn backward_step<T: Real>(cur: &StepRecord<T>, next: &StepRecord<T>, s: &mut Smo
         [row(0), row(1), row(2), p[3], p[4], p[5]]
     });
     // Cᵀ = P_pred⁻¹ Φ P_upd (both covariances symmetric).
-    if !solve_spd6(&next.p_pred, &mut ct) {
+    let pp = next.p_pred.to_mat();
+    if !solve_spd6(&pp, &mut ct) {
         return false;
     }
     // Column i of Cᵀ is row i of C: c[i][k] = C(i, k).
@@ -429,7 +432,7 @@ fn backward_step<T: Real>(cur: &StepRecord<T>, next: &StepRecord<T>, s: &mut Smo
     s.q = dq * cur.q_upd;
     s.b = cur.b_upd + Vector3::new(dx[3], dx[4], dx[5]);
     // E = C (P_s − P_pred), row-major: e[i][j] = E(i, j).
-    let pp = &next.p_pred.data.0;
+    let pp = &pp.data.0;
     let ps = &mut s.p.data.0;
     let mut m = [[T::zero(); 6]; 6];
     for j in 0..6 {
@@ -829,8 +832,8 @@ mod tests {
 
     /// The smallest eigenvalue of `P⁻ − P⁺` of one step, relative to the largest variance.
     fn min_shrink(r: &StepRecord<f64>) -> f64 {
-        let d = r.p_pred - r.p_upd;
-        d.symmetric_eigen().eigenvalues.min() / r.p_pred.diagonal().max()
+        let d = r.p_pred.to_mat() - r.p_upd.to_mat();
+        d.symmetric_eigen().eigenvalues.min() / r.p_pred.to_mat().diagonal().max()
     }
 
     /// A log with a tilted, turning sensor (so that the heading is correlated with the tilt
@@ -917,6 +920,40 @@ mod tests {
                 b.y,
                 a.y
             );
+        }
+    }
+
+    /// The records keep only the lower triangles of the covariances: the filter's covariance
+    /// is exactly symmetric after every step (both filters, with gaps, restarts, a magnetic
+    /// disturbance and velocity fixes), so the rebuilt matrix is the filter's bit for bit.
+    #[test]
+    fn covariance_stays_exactly_symmetric() {
+        let bits = |m: &Mat6<f64>| m.iter().map(|v| v.to_bits()).collect::<Vec<_>>();
+        let (log, aids) = segment_log();
+        for settings in [
+            EkfSettings::default(),
+            EkfSettings::offline_with_frame(EkfSettings::default().frame),
+        ] {
+            for (samples, aids) in [(&log[..], &aids[..]), (&turning_log()[..], &[][..])] {
+                for smoothing in [false, true] {
+                    let mut f = if smoothing {
+                        Ekf::<f64>::for_smoothing(settings)
+                    } else {
+                        Ekf::<f64>::new(settings)
+                    };
+                    let mut next = aids.iter().peekable();
+                    for (k, x) in samples.iter().enumerate() {
+                        while let Some((_, t, v)) = next.next_if(|a| a.0 <= k) {
+                            f.aid_velocity(*t, *v);
+                        }
+                        let mut r = StepRecord::default();
+                        f.update_recorded(x, &mut r);
+                        let p = f.covariance();
+                        assert_eq!(bits(p), bits(&p.transpose()), "sample {k}");
+                        assert_eq!(bits(&r.p_upd.to_mat()), bits(p), "sample {k}");
+                    }
+                }
+            }
         }
     }
 

@@ -349,21 +349,86 @@ fn rotate_small<T: Real>(th: &Vector3<T>, v: &Vector3<T>) -> Vector3<T> {
     v + c1 + c2 * T::c(0.5)
 }
 
-/// One forward step of the filter as the Rauch–Tung–Striebel smoother needs it.
+/// A symmetric 6×6 matrix stored as its lower triangle, column by column: the 21 values
+/// `(0, 0), (1, 0), …, (5, 0), (1, 1), …, (5, 1), …, (5, 5)` (`data[Self::index(i, j)]` for
+/// `i ≥ j`). The filter's covariance is exactly symmetric (every update writes both
+/// triangles from one value), so nothing is lost; [`Self::to_mat`] rebuilds the full matrix.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct SymMat6<T: Real> {
+    /// The lower triangle, column by column.
+    pub data: [T; 21],
+}
+
+impl<T: Real> SymMat6<T> {
+    /// The position of element `(i, j)`, `i ≥ j`, in [`Self::data`].
+    #[inline(always)]
+    pub const fn index(i: usize, j: usize) -> usize {
+        // Columns 0..j hold 6 + 5 + … + (6 − j + 1) = j (13 − j) / 2 values.
+        j * (13 - j) / 2 + (i - j)
+    }
+
+    /// The lower triangle of `m` (the upper one is not read).
+    #[inline(always)]
+    pub fn from_lower(m: &Mat6<T>) -> Self {
+        let src = &m.data.0; // column-major: src[j][i] = M(i, j)
+        let mut data = [T::zero(); 21];
+        let mut n = 0;
+        for (j, col) in src.iter().enumerate() {
+            for &v in &col[j..] {
+                data[n] = v;
+                n += 1;
+            }
+        }
+        Self { data }
+    }
+
+    /// The full symmetric matrix.
+    #[inline(always)]
+    #[allow(clippy::needless_range_loop)] // each value goes to both triangles
+    pub fn to_mat(&self) -> Mat6<T> {
+        let mut m = Mat6::zeros();
+        let dst = &mut m.data.0;
+        let mut n = 0;
+        for j in 0..6 {
+            for i in j..6 {
+                let v = self.data[n];
+                dst[j][i] = v;
+                dst[i][j] = v;
+                n += 1;
+            }
+        }
+        m
+    }
+}
+
+impl<T: Real> core::ops::Index<(usize, usize)> for SymMat6<T> {
+    type Output = T;
+    /// Element `(i, j)` of the symmetric matrix (either triangle).
+    #[inline]
+    fn index(&self, (i, j): (usize, usize)) -> &T {
+        let (i, j) = if i >= j { (i, j) } else { (j, i) };
+        &self.data[Self::index(i, j)]
+    }
+}
+
+/// One forward step of the filter as the Rauch–Tung–Striebel smoother needs it. The two
+/// covariances are stored as their lower triangles ([`SymMat6`]): 528 bytes per step in `f64`
+/// instead of 768 with full matrices, which matters for the smoother over long logs, whose
+/// records do not stay in the cache.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct StepRecord<T: Real> {
     /// Attitude after the propagation, before the measurement updates.
     pub q_pred: UnitQuaternion<T>,
     /// Bias after the propagation.
     pub b_pred: Vector3<T>,
-    /// Error-state covariance after the propagation.
-    pub p_pred: Mat6<T>,
+    /// Error-state covariance after the propagation (lower triangle).
+    pub p_pred: SymMat6<T>,
     /// Attitude after the measurement updates.
     pub q_upd: UnitQuaternion<T>,
     /// Bias after the measurement updates.
     pub b_upd: Vector3<T>,
-    /// Error-state covariance after the measurement updates.
-    pub p_upd: Mat6<T>,
+    /// Error-state covariance after the measurement updates (lower triangle).
+    pub p_upd: SymMat6<T>,
     /// The non-trivial block of the transition `Φ = [[I, Φ_θb], [0, I]]` from the previous
     /// step's updated error state to this step's predicted one (`Φ_θb = −R Δt`).
     pub phi_theta_b: Matrix3<T>,
@@ -380,10 +445,10 @@ impl<T: Real> Default for StepRecord<T> {
         Self {
             q_pred: UnitQuaternion::identity(),
             b_pred: Vector3::zeros(),
-            p_pred: Mat6::identity(),
+            p_pred: SymMat6::from_lower(&Mat6::identity()),
             q_upd: UnitQuaternion::identity(),
             b_upd: Vector3::zeros(),
-            p_upd: Mat6::identity(),
+            p_upd: SymMat6::from_lower(&Mat6::identity()),
             phi_theta_b: Matrix3::zeros(),
             valid: false,
             starts_here: false,
@@ -1659,14 +1724,12 @@ impl<T: Real> Ekf<T> {
     }
 }
 
-/// `*dst = *src` column by column: short copies the compiler writes out, where the whole
-/// matrix (288 bytes in f64) would be a call of `memcpy` (which costs about twice the
-/// instructions).
+/// The lower triangle of `src` into `dst`, value by value: short copies the compiler writes
+/// out (a whole matrix, 288 bytes in f64, would be a call of `memcpy`, which costs about
+/// twice the instructions).
 #[inline(always)]
-fn copy_cov<T: Real>(dst: &mut Mat6<T>, src: &Mat6<T>) {
-    for (d, s) in dst.data.0.iter_mut().zip(&src.data.0) {
-        *d = *s;
-    }
+fn copy_cov<T: Real>(dst: &mut SymMat6<T>, src: &Mat6<T>) {
+    *dst = SymMat6::from_lower(src);
 }
 
 /// `P h` for the heading Jacobian `h = [h₀, h₁, −1, 0, 0, 0]`.
