@@ -144,10 +144,10 @@ impl<T: Real> RtsSmoother<T> {
                 while let Some((_, t, v)) = next_aid.next_if(|a| a.0 <= k) {
                     again.aid_velocity(*t, *v);
                 }
-                record_lean(&mut again.ekf, x, &mut again.records, &mut again.forward);
-                again.acc.push(x.acc);
+                // The delay is fixed now, so this records the step (lean, as `smooth` keeps
+                // only the smoothed estimates).
+                again.push_quiet(x);
             }
-            again.lean = true;
             self = again;
         }
         let n = self.records.len();
