@@ -28,6 +28,8 @@ pub(crate) struct MagReference<T: Real> {
     /// Whether the reference was confirmed (accepted after a stable period or found
     /// undisturbed), as opposed to just taken from the first sample.
     confirmed: bool,
+    /// Time the unconfirmed reference has been seen while the sensor turned, s.
+    ref_time_s: T,
     cand_norm: T,
     cand_dip: T,
     cand_time_s: T,
@@ -39,6 +41,7 @@ impl<T: Real> MagReference<T> {
             ref_norm: None,
             ref_dip: T::zero(),
             confirmed: false,
+            ref_time_s: T::zero(),
             cand_norm: T::zero(),
             cand_dip: T::zero(),
             cand_time_s: T::zero(),
@@ -83,7 +86,15 @@ impl<T: Real> MagReference<T> {
             let a = (dt_s / ref_tau_s).min(T::one());
             self.ref_norm = Some(ref_norm + a * (norm - ref_norm));
             self.ref_dip += a * (dip - self.ref_dip);
-            self.confirmed = true;
+            // The first reference is only a sample: it is confirmed (and a new field then has
+            // to be stable for the longer time to replace it) once it has been seen for the
+            // first-reference time while the sensor turned, like any new field.
+            if !self.confirmed && gyr_norm_rad_s >= new_min_gyr_rad_s {
+                self.ref_time_s += dt_s;
+            }
+            if self.ref_time_s >= new_first_time_s {
+                self.confirmed = true;
+            }
             self.cand_norm = norm;
             self.cand_dip = dip;
             self.cand_time_s = T::zero();
@@ -117,5 +128,58 @@ impl<T: Real> MagReference<T> {
             return MagVerdict::Undisturbed;
         }
         MagVerdict::Disturbed
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// Feeds `secs` of a field (norm, dip 60°) at 100 Hz while the sensor turns at 30 °/s and
+    /// returns the time of the first `Undisturbed` verdict (if any).
+    fn feed(r: &mut MagReference<f64>, norm: f64, secs: f64) -> Option<f64> {
+        let dt = 0.01;
+        let dip = 60f64.to_radians();
+        let mut first = None;
+        for k in 0..(secs / dt).round() as usize {
+            let v = r.classify(
+                norm,
+                dip,
+                30f64.to_radians(),
+                dt,
+                0.1,
+                10f64.to_radians(),
+                20.0,
+                20.0,
+                5.0,
+                20f64.to_radians(),
+            );
+            if v == MagVerdict::Undisturbed && first.is_none() {
+                first = Some(k as f64 * dt);
+            }
+        }
+        first
+    }
+
+    #[test]
+    fn a_start_inside_a_disturbance_is_replaced_after_the_first_reference_time() {
+        // 2 s of a disturbed 36 µT field at the start, then the homogeneous 44 µT one: the
+        // first reference was never seen for 5 s while turning, so the new field replaces it
+        // after the first-reference time (5 s), not after the 20 s a confirmed one needs.
+        let mut r = MagReference::new();
+        assert_eq!(feed(&mut r, 36.0, 2.0), Some(0.0));
+        let t = feed(&mut r, 44.0, 30.0).expect("the new field is accepted");
+        assert!((4.9..5.2).contains(&t), "accepted after {t} s");
+        assert!((r.norm().unwrap() - 44.0).abs() < 0.5);
+    }
+
+    #[test]
+    fn a_confirmed_reference_needs_the_long_time_to_be_replaced() {
+        // The start field seen for 6 s while turning is confirmed: another field must then be
+        // stable for 20 s.
+        let mut r = MagReference::new();
+        feed(&mut r, 44.0, 6.0);
+        let t = feed(&mut r, 30.0, 30.0).expect("the new field is accepted");
+        assert!((19.9..20.2).contains(&t), "accepted after {t} s");
     }
 }

@@ -163,7 +163,11 @@ pub struct EkfSettings {
     /// A new field (norm and dip) that stays stable for this long while the sensor moves is
     /// accepted as the new reference, s. Default 20.
     pub mag_new_time_s: f64,
-    /// The same for the first reference after start, s. Default 5.
+    /// The same for the first reference after start, s: the first field sample is taken as
+    /// the reference, but it counts as confirmed only once it has been seen for this long
+    /// while the sensor turned (a start inside a disturbance would otherwise lock the real
+    /// field out for [`Self::mag_new_time_s`]). Until then a new field stable for this long
+    /// replaces it. Default 5.
     pub mag_new_first_time_s: f64,
     /// Rotation rate the sensor must exceed for the time above to count, °/s (a field that is
     /// constant while the sensor turns is a real, homogeneous field). Default 20.
