@@ -78,6 +78,7 @@ pub fn settings_override(settings: &mut EkfSettings, kv: &str) -> Result<(), Ben
         gyro_bias_init_dps,
         bias_motion_rate_dps,
         gyro_scale_noise_rt_s,
+        gyro_scale_init,
         gyro_range_dps,
         gyro_saturation_excess,
         acc_lpf_tau_s,

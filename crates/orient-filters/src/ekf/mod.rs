@@ -143,6 +143,8 @@ struct Params<T: Real> {
     init_heading_var: T,
     settle_factor: T,
     settle_s: T,
+    /// Prior variance of the gyro scale errors (0: not estimated).
+    scale_init_var: T,
 }
 
 impl<T: Real> Params<T> {
@@ -214,6 +216,7 @@ impl<T: Real> Params<T> {
             init_heading_var: c(sq(s.init_heading_sigma_deg * d2r)),
             settle_factor: c(1.0 / sq(s.settle_gain.max(1.0))),
             settle_s: c(s.settle_s),
+            scale_init_var: c(sq(s.gyro_scale_init.max(0.0))),
         }
     }
 }
@@ -484,6 +487,8 @@ pub struct Ekf<T: Real> {
     lag_j: Matrix3<T>,
     /// The same for the first stage of the low-pass.
     lag_j1: Matrix3<T>,
+    /// The same for the scale error (single-stage low-pass only).
+    lag_js: Matrix3<T>,
     lpf_age_s: T,
     /// Mean square wander per horizontal axis of the τ low-pass direction about the 3τ one
     /// (rad², exponential average over [`EkfSettings::acc_consistency_window_s`]).
@@ -496,6 +501,13 @@ pub struct Ekf<T: Real> {
     m_lpf_ok: bool,
     /// Mean square wander of the field heading about its low-pass, rad².
     mag_wander_var: T,
+    /// Estimated per-axis gyro scale-factor error `s` (`gyr = (1 + s)·ω + b`).
+    scale: Vector3<T>,
+    /// Covariance of the error state with the scale error (6×3) and of the scale error.
+    cov_xs: SMatrix<T, 6, 3>,
+    cov_ss: Matrix3<T>,
+    /// Pending scale correction of this step.
+    pending_s: Vector3<T>,
     /// Magnetometer delay behind the gyro in use, s (fixed or estimated online).
     mag_delay: T,
     /// Variance of the online delay estimate, s².
@@ -548,6 +560,7 @@ impl<T: Real> Ekf<T> {
             f_lpf1: Vector3::zeros(),
             lag_j: Matrix3::zeros(),
             lag_j1: Matrix3::zeros(),
+            lag_js: Matrix3::zeros(),
             lpf_age_s: T::zero(),
             acc_wander_var: T::zero(),
             f_slow: Vector3::zeros(),
@@ -560,6 +573,10 @@ impl<T: Real> Ekf<T> {
             m_lpf: Vector3::zeros(),
             m_lpf_ok: false,
             mag_wander_var: T::zero(),
+            scale: Vector3::zeros(),
+            cov_xs: SMatrix::zeros(),
+            cov_ss: Matrix3::zeros(),
+            pending_s: Vector3::zeros(),
             pending: Vec6::zeros(),
             t_prev: 0.0,
             t_last_mag: 0.0,
@@ -579,6 +596,11 @@ impl<T: Real> Ekf<T> {
             start_motion_var: T::zero(),
             last_acc: None,
         }
+    }
+
+    /// The estimated gyro scale-factor errors (zero when not estimated).
+    pub fn gyro_scale(&self) -> Vector3<T> {
+        self.scale
     }
 
     /// The settings the filter runs with.
@@ -844,7 +866,11 @@ impl<T: Real> Ekf<T> {
                 }
             }
         }
-        let omega = gyr - self.bias;
+        let omega = if self.scale_on() {
+            (gyr - self.bias).component_div(&(Vector3::repeat(T::one()) + self.scale))
+        } else {
+            gyr - self.bias
+        };
         self.last_omega = omega;
         let m = self.rot * dt;
         let mut q_theta = (self.p.gyro_var_density + self.p.scale_var * omega.norm_squared()) * dt;
@@ -854,6 +880,9 @@ impl<T: Real> Ekf<T> {
         }
         if gap {
             q_theta += self.p.gap_rate_var * dt * dt;
+        }
+        if self.scale_on() {
+            self.propagate_scale_blocks(&m, &omega);
         }
         self.propagate_cov(&m, q_theta, self.p.bias_var_density * dt);
         self.q *= exp_small(&(omega * dt));
@@ -955,6 +984,15 @@ impl<T: Real> Ekf<T> {
                 self.lag_j = (self.lag_j + m) * keep + self.lag_j1 * alpha;
             } else {
                 self.lag_j = (self.lag_j + m) * keep;
+                if self.scale_on() {
+                    let mut n = m;
+                    for c in 0..3 {
+                        for r in 0..3 {
+                            n[(r, c)] *= omega[c];
+                        }
+                    }
+                    self.lag_js = (self.lag_js + n) * keep;
+                }
             }
         }
 
@@ -1137,6 +1175,9 @@ impl<T: Real> Ekf<T> {
         self.q = q;
         self.bias = Vector3::zeros();
         self.cov = Mat6::zeros();
+        self.scale = Vector3::zeros();
+        self.cov_xs = SMatrix::zeros();
+        self.cov_ss = Matrix3::identity() * self.p.scale_init_var;
         self.start_motion_var = self.start_tilt_var(s) - self.p.init_tilt_var;
         self.heading_reset_after_start = self.start_motion_var > T::zero();
         self.cov[(0, 0)] = self.p.init_tilt_var + self.start_motion_var;
@@ -1160,6 +1201,7 @@ impl<T: Real> Ekf<T> {
         self.f_lpf1 = self.f_lpf;
         self.f_slow = self.f_lpf;
         self.lag_j = Matrix3::zeros();
+        self.lag_js = Matrix3::zeros();
         self.lag_j1 = Matrix3::zeros();
         self.lpf_age_s = T::zero();
         self.t_prev = s.t_s;
@@ -1190,6 +1232,9 @@ impl<T: Real> Ekf<T> {
         let keep_heading_var = self.cov[(2, 2)];
         self.q = q;
         for i in 0..3 {
+            for j in 0..3 {
+                self.cov_xs[(i, j)] = T::zero();
+            }
             for j in 0..6 {
                 self.cov[(i, j)] = T::zero();
                 self.cov[(j, i)] = T::zero();
@@ -1209,6 +1254,7 @@ impl<T: Real> Ekf<T> {
         self.f_lpf1 = self.f_lpf;
         self.f_slow = self.f_lpf;
         self.lag_j = Matrix3::zeros();
+        self.lag_js = Matrix3::zeros();
         self.lag_j1 = Matrix3::zeros();
         self.lpf_age_s = T::zero();
         self.time_since_init_s = T::zero();
@@ -1252,10 +1298,14 @@ impl<T: Real> Ekf<T> {
         self.f_slow = rz * self.f_slow;
         let rzm = rz.to_rotation_matrix().into_inner();
         self.lag_j = rzm * self.lag_j;
+        self.lag_js = rzm * self.lag_js;
         self.lag_j1 = rzm * self.lag_j1;
         for j in 0..6 {
             self.cov[(2, j)] = T::zero();
             self.cov[(j, 2)] = T::zero();
+        }
+        for j in 0..3 {
+            self.cov_xs[(2, j)] = T::zero();
         }
         self.cov[(2, 2)] = self.p.init_heading_var;
         self.heading_initialised = true;
@@ -1307,6 +1357,41 @@ impl<T: Real> Ekf<T> {
         }
     }
 
+    /// Whether the gyro scale is estimated (causal filter only).
+    #[inline(always)]
+    fn scale_on(&self) -> bool {
+        self.p.scale_init_var > T::zero() && !self.full_heading_gain
+    }
+
+    /// The scale error's part of the propagation, before [`Self::propagate_cov`]. With
+    /// `N = M diag(ω)` (`δθ̇ = −R (δb + ω∘δs)`), `X = P_θs`, `Y = P_bs`, `Z = P_ss`:
+    /// `X' = X − M Y − N Z`, `P_θb` loses `N Yᵀ` (here, so that `propagate_cov`, which then
+    /// subtracts `M C`, works on the full `B`), and `P_θθ` gains `N Z Nᵀ − N Xᵀ − X Nᵀ` (the
+    /// rest of `Φ P Φᵀ`, the `M`-terms with the modified `B` being `propagate_cov`'s).
+    fn propagate_scale_blocks(&mut self, m: &Matrix3<T>, omega: &Vector3<T>) {
+        let mut n = *m;
+        for j in 0..3 {
+            for i in 0..3 {
+                n[(i, j)] *= omega[j];
+            }
+        }
+        let x: Matrix3<T> = self.cov_xs.fixed_rows::<3>(0).into_owned();
+        let y: Matrix3<T> = self.cov_xs.fixed_rows::<3>(3).into_owned();
+        let z = self.cov_ss;
+        let x_new = x - m * y - n * z;
+        let nyt = n * y.transpose();
+        let extra_tt = n * z * n.transpose() - (n * x.transpose() + x * n.transpose());
+        for i in 0..3 {
+            for j in 0..3 {
+                let e = (extra_tt[(i, j)] + extra_tt[(j, i)]) * T::c(0.5);
+                self.cov[(i, j)] += e;
+                self.cov[(i, 3 + j)] -= nyt[(i, j)];
+                self.cov[(3 + j, i)] -= nyt[(i, j)];
+            }
+        }
+        self.cov_xs.fixed_rows_mut::<3>(0).copy_from(&x_new);
+    }
+
     /// Adds a correction to the pending one (unless it is not finite).
     fn inject(&mut self, dx: &Vec6<T>) {
         if all_finite(dx.as_slice()) {
@@ -1317,6 +1402,10 @@ impl<T: Real> Ekf<T> {
     /// Applies the pending error-state correction to the nominal state (and the low-pass
     /// state).
     fn flush(&mut self) {
+        let ds = core::mem::replace(&mut self.pending_s, Vector3::zeros());
+        if all_finite(ds.as_slice()) {
+            self.scale += ds;
+        }
         let dx = core::mem::replace(&mut self.pending, Vec6::zeros());
         if dx.iter().all(|x| x.is_zero()) {
             return;
@@ -1334,7 +1423,7 @@ impl<T: Real> Ekf<T> {
             // The stored samples would have been rotated with the corrected bias: their lag
             // `J δb` shrinks with the bias error as if they had been integrated with the new
             // bias (keeps the measurement model `δθ + J δb` exact for a constant bias).
-            self.f_lpf = rotate_small(&(dth + self.lag_j * db), &self.f_lpf);
+            self.f_lpf = rotate_small(&(dth + self.lag_j * db + self.lag_js * ds), &self.f_lpf);
             if two_stage {
                 self.f_lpf1 = rotate_small(&(dth + self.lag_j1 * db), &self.f_lpf1);
             }
@@ -1378,8 +1467,53 @@ impl<T: Real> Ekf<T> {
                 s * (v[0] + b0 * v[3] + b1 * v[4] + b2 * v[5]),
             )
         };
-        let (s00, s01) = h_dot(&u0);
-        let (_, s11) = h_dot(&u1);
+        // With the scale estimate: H_s = [−s Js₁ᵀ; s Js₀ᵀ] (the lag of the scale error, as J
+        // for the bias). U_x gains P_xs H_sᵀ; the scale rows U_s = P_sx H_xᵀ + P_ss H_sᵀ.
+        let scale_on = self.scale_on();
+        let js = &self.lag_js.data.0;
+        let (c0, c1, c2) = (js[0][1], js[1][1], js[2][1]);
+        let (d0, d1, d2) = (js[0][0], js[1][0], js[2][0]);
+        let hs_dot = |v: &[T; 3]| {
+            (
+                -s * (c0 * v[0] + c1 * v[1] + c2 * v[2]),
+                s * (d0 * v[0] + d1 * v[1] + d2 * v[2]),
+            )
+        };
+        let mut us0 = [T::zero(); 3];
+        let mut us1 = [T::zero(); 3];
+        if scale_on {
+            for i in 0..6 {
+                let row = [
+                    self.cov_xs[(i, 0)],
+                    self.cov_xs[(i, 1)],
+                    self.cov_xs[(i, 2)],
+                ];
+                let (x0, x1) = hs_dot(&row);
+                u0[i] += x0;
+                u1[i] += x1;
+            }
+            for k in 0..3 {
+                let col: [T; 6] = self.cov_xs.column(k).into_owned().into();
+                let (x0, x1) = h_dot(&col);
+                let row = [
+                    self.cov_ss[(k, 0)],
+                    self.cov_ss[(k, 1)],
+                    self.cov_ss[(k, 2)],
+                ];
+                let (y0, y1) = hs_dot(&row);
+                us0[k] = x0 + y0;
+                us1[k] = x1 + y1;
+            }
+        }
+        let (mut s00, mut s01) = h_dot(&u0);
+        let (_, mut s11) = h_dot(&u1);
+        if scale_on {
+            let (a, b) = hs_dot(&us0);
+            let (_, c) = hs_dot(&us1);
+            s00 += a;
+            s01 += b;
+            s11 += c;
+        }
         let (s00, s11) = (s00 + var, s11 + var);
         if !(s00 > T::zero()) {
             return;
@@ -1392,7 +1526,13 @@ impl<T: Real> Ekf<T> {
         }
         let (i00, i11) = (T::one() / l00, T::one() / d11.sqrt());
         let pend: [T; 6] = self.pending.into();
-        let (hp0, hp1) = h_dot(&pend);
+        let (mut hp0, mut hp1) = h_dot(&pend);
+        if scale_on {
+            let ps: [T; 3] = self.pending_s.into();
+            let (a, b) = hs_dot(&ps);
+            hp0 += a;
+            hp1 += b;
+        }
         // e = L⁻¹ (r − H δx_pending); W = U L⁻ᵀ: w₀ = u₀ / l₀₀, w₁ = (u₁ − l₁₀ w₀) / l₁₁.
         let e0 = (r.x - hp0) * i00;
         let e1 = (r.y - hp1 - l10 * e0) * i11;
@@ -1403,6 +1543,23 @@ impl<T: Real> Ekf<T> {
             w0[i] = u0[i] * i00;
             w1[i] = (u1[i] - l10 * w0[i]) * i11;
             dx[i] = w0[i] * e0 + w1[i] * e1;
+        }
+        if scale_on {
+            let mut ws0 = [T::zero(); 3];
+            let mut ws1 = [T::zero(); 3];
+            for k in 0..3 {
+                ws0[k] = us0[k] * i00;
+                ws1[k] = (us1[k] - l10 * ws0[k]) * i11;
+                self.pending_s[k] += ws0[k] * e0 + ws1[k] * e1;
+            }
+            for k in 0..3 {
+                for i in 0..6 {
+                    self.cov_xs[(i, k)] -= w0[i] * ws0[k] + w1[i] * ws1[k];
+                }
+                for l in 0..3 {
+                    self.cov_ss[(l, k)] -= ws0[l] * ws0[k] + ws1[l] * ws1[k];
+                }
+            }
         }
         let p = &mut self.cov.data.0;
         if beta == T::one() {
@@ -1453,6 +1610,7 @@ impl<T: Real> Ekf<T> {
     /// which the compiler vectorises), `δx += w (r − δx[C]) / √s`.
     #[inline(always)]
     fn rest_component<const C: usize>(&mut self, r: T, var: T, dx: &mut [T; 6]) {
+        let scale_on = self.scale_on();
         let p = &mut self.cov.data.0; // column-major: p[j][i] = P(i, j)
         let s = p[C][C] + var;
         if !(s > T::zero()) {
@@ -1464,6 +1622,22 @@ impl<T: Real> Ekf<T> {
         for i in 0..6 {
             w[i] *= is;
             dx[i] += w[i] * e;
+        }
+        if scale_on {
+            let ws: [T; 3] = [
+                self.cov_xs[(C, 0)] * is,
+                self.cov_xs[(C, 1)] * is,
+                self.cov_xs[(C, 2)] * is,
+            ];
+            for k in 0..3 {
+                self.pending_s[k] += ws[k] * e;
+                for i in 0..6 {
+                    self.cov_xs[(i, k)] -= w[i] * ws[k];
+                }
+                for l in 0..3 {
+                    self.cov_ss[(l, k)] -= ws[l] * ws[k];
+                }
+            }
         }
         for (col, &x) in p.iter_mut().zip(w.iter()) {
             for (pi, &wi) in col.iter_mut().zip(w.iter()) {
@@ -1577,9 +1751,12 @@ impl<T: Real> Ekf<T> {
                     self.cov[(2, j)] *= f;
                     self.cov[(j, 2)] *= f;
                 }
+                for j in 0..3 {
+                    self.cov_xs[(2, j)] *= f;
+                }
             }
             let v2 = cov_times_heading_h(&self.cov, h[0], h[1]);
-            return self.apply_heading(&v2, h_dot(&v2) + var, r);
+            return self.apply_heading(&v2, h_dot(&v2) + var, r, (h[0], h[1]));
         } else if r * r <= p.mag_gate2 * s {
             self.mag_innov_reject_s = T::zero();
             self.mag_innov_recovering = false;
@@ -1592,7 +1769,7 @@ impl<T: Real> Ekf<T> {
         if !(s > T::zero()) {
             s = var;
         }
-        self.apply_heading(&v, s, r)
+        self.apply_heading(&v, s, r, (h[0], h[1]))
     }
 
     /// Online estimate of the magnetometer's delay behind the gyro from an accepted heading
@@ -1629,7 +1806,7 @@ impl<T: Real> Ekf<T> {
     /// Rank-one heading update with `v = P h`. Causal filter: the gain projected on the heading
     /// component, `K = k e₂`, Joseph form `P ← P − K vᵀ − v Kᵀ + S K Kᵀ`. Smoother's forward
     /// pass ([`Self::for_smoothing`]): the Kalman gain `K = v / S`, `P ← P − v vᵀ / S`.
-    fn apply_heading(&mut self, v: &Vec6<T>, s: T, r: T) -> bool {
+    fn apply_heading(&mut self, v: &Vec6<T>, s: T, r: T, h01: (T, T)) -> bool {
         if !(s > T::zero()) {
             return true;
         }
@@ -1662,6 +1839,14 @@ impl<T: Real> Ekf<T> {
             let d = k2 * v[2];
             p[2][2] = p[2][2] - d - d + s * k2 * k2;
             dx[2] = k2 * r;
+            if self.scale_on() {
+                // K = k e₂, K_s = 0: row 2 of P_xs loses k (h · P_xs), P_ss unchanged.
+                for j in 0..3 {
+                    let hp = h01.0 * self.cov_xs[(0, j)] + h01.1 * self.cov_xs[(1, j)]
+                        - self.cov_xs[(2, j)];
+                    self.cov_xs[(2, j)] -= k2 * hp;
+                }
+            }
         }
         self.inject(&dx);
         true
@@ -1689,6 +1874,9 @@ impl<T: Real> Ekf<T> {
                 for j in 0..6 {
                     self.cov[(i, j)] *= f;
                     self.cov[(j, i)] *= f;
+                }
+                for j in 0..3 {
+                    self.cov_xs[(i, j)] *= f;
                 }
             }
         }

@@ -37,6 +37,9 @@ pub struct EkfSettings {
     /// earlier 3e-5 the tilt drifted by 10° on BROAD's fast rotation trials. Chosen with the
     /// consistency weight, leave-one-folder-out (crates/orient-bench/results/README.md).
     pub gyro_scale_noise_rt_s: f64,
+    /// 1-σ of the gyro's per-axis scale-factor error at start (a fraction; 0 switches the
+    /// online scale estimate off). EXPERIMENT.
+    pub gyro_scale_init: f64,
     /// Rotation rate at which the accelerometer's gain on the bias is halved, °/s. The bias
     /// gain is faded out with `1 / (1 + (|ω|/rate)²)` (the covariance update uses the Joseph
     /// form, valid for this non-optimal gain). Default ∞ (no fade, the optimal gain). Without
@@ -235,6 +238,7 @@ impl Default for EkfSettings {
             gyro_noise_dps_rt_hz: 0.01,
             gyro_bias_rw_dps_rt_s: 0.002,
             gyro_scale_noise_rt_s: 3e-3,
+            gyro_scale_init: 0.003,
             bias_motion_rate_dps: f64::INFINITY,
             gyro_bias_init_dps: 0.25,
             gyro_range_dps: 2000.0,

@@ -33,6 +33,8 @@ pub(crate) struct Sim {
     pub(crate) dt: f64,
     pub(crate) q: UnitQuaternion<f64>,
     pub(crate) bias: Vector3<f64>,
+    /// Gyro scale-factor error per axis: the gyro reads `(1 + scale) ∘ ω`.
+    pub(crate) scale: Vector3<f64>,
     pub(crate) gyr_noise: f64,
     pub(crate) acc_noise: f64,
     pub(crate) mag_noise: f64,
@@ -51,6 +53,7 @@ impl Sim {
             dt,
             q: UnitQuaternion::identity(),
             bias: Vector3::zeros(),
+            scale: Vector3::zeros(),
             gyr_noise: 0.0,
             acc_noise: 0.0,
             mag_noise: 0.0,
@@ -74,7 +77,7 @@ impl Sim {
         self.q *= UnitQuaternion::from_scaled_axis(w * self.dt);
         self.bias += self.rng.vec3(self.bias_rw * self.dt.sqrt());
         let sq = self.dt.sqrt();
-        let gyr = w + self.bias + self.rng.vec3(self.gyr_noise / sq);
+        let gyr = w + w.component_mul(&self.scale) + self.bias + self.rng.vec3(self.gyr_noise / sq);
         let f_e = Vector3::new(0.0, 0.0, -G) + a_lin;
         let acc = self.q.inverse() * f_e + self.rng.vec3(self.acc_noise / sq);
         let rz = UnitQuaternion::from_axis_angle(
@@ -659,9 +662,12 @@ fn bias_in_rotation(lag_model: bool) -> (f64, f64) {
     sim.acc_noise = 0.002;
     sim.bias = Vector3::new(0.4, -0.3, 0.2).map(f64::to_radians);
     sim.q = UnitQuaternion::from_euler_angles(0.5, -0.3, 0.0);
+    // A steady rotation makes a scale error a constant body rate, which no measurement can
+    // tell from a bias: the scale estimate is off here (see `learns_the_gyro_scale`).
     let settings = EkfSettings {
         acc_lag_model: lag_model,
         rest_min_s: 1e9,
+        gyro_scale_init: 0.0,
         ..EkfSettings::default().without_mag()
     };
     let mut f = Ekf::<f64>::new(settings);
@@ -689,6 +695,76 @@ fn lag_model_learns_the_bias_in_rotation() {
     assert!(db_lag < 0.05, "{db_lag}");
     assert!(inc_lag < 0.1, "{inc_lag}");
     assert!(inc_lag <= inc_old, "{inc_lag} {inc_old}");
+}
+
+/// A gyro with scale-factor errors of +0.8 / −0.5 / +0.4 % and a bias, turning back and forth
+/// about all three axes (up to ≈ 100 °/s) for five minutes, 9D. Returns the scale estimate at
+/// the end and the inclination and heading RMS (°) over the last 100 s.
+fn scale_in_rotation<T: Real>(scale_init: f64) -> (Vector3<f64>, f64, f64) {
+    let dt = 0.01;
+    let mut sim = Sim::new(5, dt);
+    sim.gyr_noise = 0.01f64.to_radians();
+    sim.acc_noise = 0.002;
+    sim.mag_noise = 0.2;
+    sim.scale = Vector3::new(0.008, -0.005, 0.004);
+    sim.bias = Vector3::new(0.2, -0.1, 0.15).map(f64::to_radians);
+    sim.q = UnitQuaternion::from_euler_angles(0.2, -0.1, 0.3);
+    let settings = EkfSettings {
+        gyro_scale_init: scale_init,
+        ..EkfSettings::default()
+    };
+    let mut f = Ekf::<T>::new(settings);
+    let (mut si, mut sh, mut n) = (0.0, 0.0, 0);
+    for k in 0..30_000 {
+        let t = k as f64 * dt;
+        let w = Vector3::new(
+            1.5 * (0.9 * t).sin(),
+            1.2 * (0.6 * t + 1.0).cos(),
+            1.8 * (0.4 * t).sin(),
+        );
+        let e = f.update(&sim.step::<T>(w, Vector3::zeros(), Vector3::zeros()));
+        if k >= 20_000 {
+            let (h, i) = errors(&to64(&e.q), &sim.q);
+            sh += h * h;
+            si += i * i;
+            n += 1;
+        }
+    }
+    let sc = f.gyro_scale().map(|x| x.f64());
+    (
+        sc,
+        (si / n as f64).sqrt().to_degrees(),
+        (sh / n as f64).sqrt().to_degrees(),
+    )
+}
+
+#[test]
+fn learns_the_gyro_scale() {
+    for (name, (sc, incl, head), (_, incl0, head0)) in [
+        (
+            "f64",
+            scale_in_rotation::<f64>(0.003),
+            scale_in_rotation::<f64>(0.0),
+        ),
+        (
+            "f32",
+            scale_in_rotation::<f32>(0.003),
+            scale_in_rotation::<f32>(0.0),
+        ),
+    ] {
+        std::println!(
+            "{name}: scale estimate {:.3} / {:.3} / {:.3} % (true 0.8 / -0.5 / 0.4), \
+             inclination {incl:.3}° heading {head:.3}° (without the estimate {incl0:.3}°, \
+             {head0:.3}°)",
+            sc.x * 100.0,
+            sc.y * 100.0,
+            sc.z * 100.0
+        );
+        let err = sc - Vector3::new(0.008, -0.005, 0.004);
+        assert!(err.amax() < 1e-3, "{name}: scale error {err:?}");
+        assert!(incl < 0.5 * incl0, "{name}: {incl} {incl0}");
+        assert!(head < 0.5 * head0, "{name}: {head} {head0}");
+    }
 }
 
 /// Fast rotation about the vertical (200 °/s) with a magnetometer that is 12 ms late: the
