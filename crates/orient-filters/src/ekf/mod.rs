@@ -254,6 +254,11 @@ pub(crate) const MAG_DELAY_PRIOR_S: f64 = 0.02;
 /// constants: the tilt covariance floor fades over it and the bias is not learnt from the tilt.
 const START_WINDOWS: f64 = 1.0;
 
+/// Shortest interval between two tilt corrections, s (see the accelerometer update in `step`):
+/// 100 Hz, far above the low-pass's bandwidth, so that the cost of the correction does not
+/// grow with the sensor rate.
+const TILT_PERIOD_S: f64 = 0.01;
+
 /// `|atan2(y, x)|` within 0.005 rad, without a trigonometric call (for variance estimates on
 /// the hot path): `atan t ≈ t / (1 + 0.28 t²)` on `[0, 1]`, extended by the octant symmetries.
 fn abs_angle<T: Real>(y: T, x: T) -> T {
@@ -501,6 +506,8 @@ pub struct Ekf<T: Real> {
     m_lpf_ok: bool,
     /// Mean square wander of the field heading about its low-pass, rad².
     mag_wander_var: T,
+    /// Time since the last tilt correction, s.
+    tilt_dt: T,
     /// Estimated per-axis gyro scale-factor error `s` (`gyr = (1 + s)·ω + b`).
     scale: Vector3<T>,
     /// Covariance of the error state with the scale error (6×3) and of the scale error.
@@ -573,6 +580,7 @@ impl<T: Real> Ekf<T> {
             m_lpf: Vector3::zeros(),
             m_lpf_ok: false,
             mag_wander_var: T::zero(),
+            tilt_dt: T::zero(),
             scale: Vector3::zeros(),
             cov_xs: SMatrix::zeros(),
             cov_ss: Matrix3::zeros(),
@@ -881,9 +889,20 @@ impl<T: Real> Ekf<T> {
         if gap {
             q_theta += self.p.gap_rate_var * dt * dt;
         }
-        if self.scale_on() {
-            self.propagate_scale_blocks(&m, &omega);
-        }
+        // `N = M diag(ω)`: the attitude error's sensitivity to the scale error.
+        let scale_on = self.scale_on();
+        let n = if scale_on {
+            let mut n = m;
+            for c in 0..3 {
+                for r in 0..3 {
+                    n[(r, c)] *= omega[c];
+                }
+            }
+            self.propagate_scale_blocks(&m, &n, &omega);
+            n
+        } else {
+            Matrix3::zeros()
+        };
         self.propagate_cov(&m, q_theta, self.p.bias_var_density * dt);
         self.q *= exp_small(&(omega * dt));
         self.q.renormalize_fast();
@@ -895,6 +914,7 @@ impl<T: Real> Ekf<T> {
 
         if gap {
             self.lpf_age_s = T::zero();
+            self.tilt_dt = T::zero();
             self.rest.restart();
             let tilt_var = self.cov[(0, 0)].max(self.cov[(1, 1)]);
             if tilt_var > self.p.init_tilt_var {
@@ -984,13 +1004,7 @@ impl<T: Real> Ekf<T> {
                 self.lag_j = (self.lag_j + m) * keep + self.lag_j1 * alpha;
             } else {
                 self.lag_j = (self.lag_j + m) * keep;
-                if self.scale_on() {
-                    let mut n = m;
-                    for c in 0..3 {
-                        for r in 0..3 {
-                            n[(r, c)] *= omega[c];
-                        }
-                    }
+                if scale_on {
                     self.lag_js = (self.lag_js + n) * keep;
                 }
             }
@@ -1040,11 +1054,22 @@ impl<T: Real> Ekf<T> {
         if adapt > T::one() {
             flags.acc_rejected = true;
         }
-        if use_acc && acc_ok && f_norm > self.p.tilt_min_f {
+        let acc_usable = use_acc && acc_ok && f_norm > self.p.tilt_min_f;
+        // The low-passed direction carries nothing above 1/(2πτ) (0.08 Hz at τ = 2 s): it is
+        // corrected on at most every TILT_PERIOD_S, over the time since the last correction
+        // (the sample nearest each period boundary), whatever the sensor rate.
+        self.tilt_dt = if acc_usable {
+            self.tilt_dt + dt_r
+        } else {
+            T::zero()
+        };
+        if acc_usable && self.tilt_dt + dt_r * T::c(0.5) >= T::c(TILT_PERIOD_S) {
+            let dt_t = self.tilt_dt;
+            self.tilt_dt = T::zero();
             // The nominal density plus the accelerometer's measured inconsistency with the
-            // gyro (EkfSettings::acc_consistency_gain), per sample, de-weighted in sustained
-            // acceleration and sharpened while settling.
-            let var = (self.p.acc_var_density + self.p.acc_cons_gain * self.acc_wander_var) / dt_r
+            // gyro (EkfSettings::acc_consistency_gain), over the interval, de-weighted in
+            // sustained acceleration and sharpened while settling.
+            let var = (self.p.acc_var_density + self.p.acc_cons_gain * self.acc_wander_var) / dt_t
                 * (T::one() + adapt * adapt)
                 * settle;
             let z = Vector2::new(self.f_lpf.x / f_norm, self.f_lpf.y / f_norm);
@@ -1204,6 +1229,7 @@ impl<T: Real> Ekf<T> {
         self.lag_js = Matrix3::zeros();
         self.lag_j1 = Matrix3::zeros();
         self.lpf_age_s = T::zero();
+        self.tilt_dt = T::zero();
         self.t_prev = s.t_s;
         self.time_since_init_s = T::zero();
         self.initialised = true;
@@ -1257,6 +1283,7 @@ impl<T: Real> Ekf<T> {
         self.lag_js = Matrix3::zeros();
         self.lag_j1 = Matrix3::zeros();
         self.lpf_age_s = T::zero();
+        self.tilt_dt = T::zero();
         self.time_since_init_s = T::zero();
         true
     }
@@ -1368,28 +1395,56 @@ impl<T: Real> Ekf<T> {
     /// `X' = X − M Y − N Z`, `P_θb` loses `N Yᵀ` (here, so that `propagate_cov`, which then
     /// subtracts `M C`, works on the full `B`), and `P_θθ` gains `N Z Nᵀ − N Xᵀ − X Nᵀ` (the
     /// rest of `Φ P Φᵀ`, the `M`-terms with the modified `B` being `propagate_cov`'s).
-    fn propagate_scale_blocks(&mut self, m: &Matrix3<T>, omega: &Vector3<T>) {
-        let mut n = *m;
+    fn propagate_scale_blocks(&mut self, m: &Matrix3<T>, n: &Matrix3<T>, omega: &Vector3<T>) {
+        let m = &m.data.0; // m[c][r] = M(r, c)
+        let n = &n.data.0;
+        let xs = &mut self.cov_xs.data.0; // xs[k][i] = P(i, s_k): rows 0..3 X, 3..6 Y
+        let z = &self.cov_ss.data.0; // z[k][l] = Z(l, k)
+        let p = &mut self.cov.data.0;
+        // X' = X − M (Y + diag(ω) Z) (M Y + N Z with N = M diag(ω)), column by column;
+        // N Yᵀ for P_θb; Z Nᵀ for the θθ terms.
+        let mut x_new = [[T::zero(); 3]; 3];
+        let mut nyt = [[T::zero(); 3]; 3]; // nyt[j][i] = (N Yᵀ)(i, j)
+        let mut znt = [[T::zero(); 3]; 3]; // znt[j][k] = (Z Nᵀ)(k, j)
+        for k in 0..3 {
+            let g = [
+                xs[k][3] + omega[0] * z[k][0],
+                xs[k][4] + omega[1] * z[k][1],
+                xs[k][5] + omega[2] * z[k][2],
+            ];
+            for i in 0..3 {
+                x_new[k][i] = xs[k][i] - (m[0][i] * g[0] + m[1][i] * g[1] + m[2][i] * g[2]);
+            }
+        }
         for j in 0..3 {
             for i in 0..3 {
-                n[(i, j)] *= omega[j];
+                nyt[j][i] =
+                    n[0][i] * xs[0][3 + j] + n[1][i] * xs[1][3 + j] + n[2][i] * xs[2][3 + j];
+                znt[j][i] = z[0][i] * n[0][j] + z[1][i] * n[1][j] + z[2][i] * n[2][j];
             }
         }
-        let x: Matrix3<T> = self.cov_xs.fixed_rows::<3>(0).into_owned();
-        let y: Matrix3<T> = self.cov_xs.fixed_rows::<3>(3).into_owned();
-        let z = self.cov_ss;
-        let x_new = x - m * y - n * z;
-        let nyt = n * y.transpose();
-        let extra_tt = n * z * n.transpose() - (n * x.transpose() + x * n.transpose());
-        for i in 0..3 {
-            for j in 0..3 {
-                let e = (extra_tt[(i, j)] + extra_tt[(j, i)]) * T::c(0.5);
-                self.cov[(i, j)] += e;
-                self.cov[(i, 3 + j)] -= nyt[(i, j)];
-                self.cov[(3 + j, i)] -= nyt[(i, j)];
+        // P_θθ += N (Z Nᵀ) − N Xᵀ − X Nᵀ (symmetric: one triangle, written to both).
+        for j in 0..3 {
+            for i in 0..=j {
+                let mut e = T::zero();
+                for k in 0..3 {
+                    e += n[k][i] * (znt[j][k] - xs[k][j]) - xs[k][i] * n[k][j];
+                }
+                p[j][i] += e;
+                if i != j {
+                    p[i][j] += e;
+                }
             }
         }
-        self.cov_xs.fixed_rows_mut::<3>(0).copy_from(&x_new);
+        for j in 0..3 {
+            for i in 0..3 {
+                p[3 + j][i] -= nyt[j][i];
+                p[i][3 + j] -= nyt[j][i];
+            }
+        }
+        for k in 0..3 {
+            xs[k][..3].copy_from_slice(&x_new[k]);
+        }
     }
 
     /// Adds a correction to the pending one (unless it is not finite).
@@ -1482,25 +1537,16 @@ impl<T: Real> Ekf<T> {
         let mut us0 = [T::zero(); 3];
         let mut us1 = [T::zero(); 3];
         if scale_on {
+            let xs = &self.cov_xs.data.0; // xs[k][i] = P(i, s_k)
+            let z = &self.cov_ss.data.0;
             for i in 0..6 {
-                let row = [
-                    self.cov_xs[(i, 0)],
-                    self.cov_xs[(i, 1)],
-                    self.cov_xs[(i, 2)],
-                ];
-                let (x0, x1) = hs_dot(&row);
+                let (x0, x1) = hs_dot(&[xs[0][i], xs[1][i], xs[2][i]]);
                 u0[i] += x0;
                 u1[i] += x1;
             }
             for k in 0..3 {
-                let col: [T; 6] = self.cov_xs.column(k).into_owned().into();
-                let (x0, x1) = h_dot(&col);
-                let row = [
-                    self.cov_ss[(k, 0)],
-                    self.cov_ss[(k, 1)],
-                    self.cov_ss[(k, 2)],
-                ];
-                let (y0, y1) = hs_dot(&row);
+                let (x0, x1) = h_dot(&xs[k]);
+                let (y0, y1) = hs_dot(&z[k]);
                 us0[k] = x0 + y0;
                 us1[k] = x1 + y1;
             }
@@ -1552,12 +1598,14 @@ impl<T: Real> Ekf<T> {
                 ws1[k] = (us1[k] - l10 * ws0[k]) * i11;
                 self.pending_s[k] += ws0[k] * e0 + ws1[k] * e1;
             }
+            let xs = &mut self.cov_xs.data.0;
+            let z = &mut self.cov_ss.data.0;
             for k in 0..3 {
                 for i in 0..6 {
-                    self.cov_xs[(i, k)] -= w0[i] * ws0[k] + w1[i] * ws1[k];
+                    xs[k][i] -= w0[i] * ws0[k] + w1[i] * ws1[k];
                 }
                 for l in 0..3 {
-                    self.cov_ss[(l, k)] -= ws0[l] * ws0[k] + ws1[l] * ws1[k];
+                    z[k][l] -= ws0[l] * ws0[k] + ws1[l] * ws1[k];
                 }
             }
         }
@@ -1624,18 +1672,16 @@ impl<T: Real> Ekf<T> {
             dx[i] += w[i] * e;
         }
         if scale_on {
-            let ws: [T; 3] = [
-                self.cov_xs[(C, 0)] * is,
-                self.cov_xs[(C, 1)] * is,
-                self.cov_xs[(C, 2)] * is,
-            ];
+            let xs = &mut self.cov_xs.data.0; // xs[k][i] = P(i, s_k)
+            let z = &mut self.cov_ss.data.0;
+            let ws = [xs[0][C] * is, xs[1][C] * is, xs[2][C] * is];
             for k in 0..3 {
                 self.pending_s[k] += ws[k] * e;
                 for i in 0..6 {
-                    self.cov_xs[(i, k)] -= w[i] * ws[k];
+                    xs[k][i] -= w[i] * ws[k];
                 }
                 for l in 0..3 {
-                    self.cov_ss[(l, k)] -= ws[l] * ws[k];
+                    z[k][l] -= ws[l] * ws[k];
                 }
             }
         }
