@@ -32,12 +32,15 @@ fn fuse_csv_on_the_bundled_excerpt_is_unchanged() {
         // (at most 3e-13°); the quaternions are unchanged.
         // Then the rest update as three scalar updates (the same posterior, rounding-level:
         // at most 3.4e-6° on BROAD).
-        (&["--frame", "enu"], 6_722_682, 0x4853_290f_3d07_e0ee),
+        // Session 9: the online gyro scale estimate and tilt corrections at most every 10 ms
+        // (the excerpt: 2.73 / 2.69 / 0.45 → 2.63 / 2.58 / 0.51 total / heading / incl).
+        (&["--frame", "enu"], 6_722_368, 0x4763_6174_cc08_eac8),
         (
             &["--frame", "enu", "--smooth"],
             // Session 6: the smoother's forward pass has the Bayesian heading update.
-            6_737_867,
-            0x1578_2c05_802d_7047,
+            // Session 9: its tilt corrections at most every 10 ms.
+            6_738_744,
+            0x25d1_f19c_6193_5d18,
         ),
         (&["--filter", "madgwick"], 4_814_669, 0x91cf_5b68_85e1_e29e),
     ];

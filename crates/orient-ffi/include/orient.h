@@ -202,6 +202,8 @@ typedef struct {
   double gyro_noise_dps_rt_hz;
   double gyro_bias_rw_dps_rt_s;
   double gyro_scale_noise_rt_s;
+  // 1-σ of the gyro scale-factor errors at start (0: no online scale estimate).
+  double gyro_scale_init;
   double bias_motion_rate_dps;
   double gyro_bias_init_dps;
   double gyro_range_dps;

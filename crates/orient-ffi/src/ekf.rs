@@ -40,6 +40,8 @@ pub struct OrientEkfSettings {
     pub gyro_noise_dps_rt_hz: f64,
     pub gyro_bias_rw_dps_rt_s: f64,
     pub gyro_scale_noise_rt_s: f64,
+    /// 1-σ of the gyro scale-factor errors at start (0: no online scale estimate).
+    pub gyro_scale_init: f64,
     pub bias_motion_rate_dps: f64,
     pub gyro_bias_init_dps: f64,
     pub gyro_range_dps: f64,
@@ -96,6 +98,7 @@ macro_rules! f64_fields {
             gyro_noise_dps_rt_hz,
             gyro_bias_rw_dps_rt_s,
             gyro_scale_noise_rt_s,
+            gyro_scale_init,
             bias_motion_rate_dps,
             gyro_bias_init_dps,
             gyro_range_dps,

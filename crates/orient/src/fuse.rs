@@ -130,6 +130,10 @@ pub struct FuseReport {
     /// The magnetometer delay behind the gyro the EKF estimated online, s (`None` when it was
     /// fixed by the `mag_delay_s` setting or the magnetometer was not used).
     pub mag_delay_s: Option<f64>,
+    /// The gyro scale-factor errors the causal EKF estimated online (x, y, z, fractions; the
+    /// gyro reads `(1 + s)·ω`). `None` for the smoother and other filters, or when
+    /// `gyro_scale_init` is 0.
+    pub gyro_scale: Option<[f64; 3]>,
     /// Warnings about implausible units (`warning: …`, one line each).
     pub unit_warnings: Vec<String>,
     /// Warnings about the time stamps of a log (gaps, an implausible rate).
@@ -257,6 +261,13 @@ impl Fuser {
             mut last,
             spill: _,
         } = self;
+        let gyro_scale = match &engine {
+            Engine::Ekf(ekf) if settings.gyro_scale_init > 0.0 => {
+                let s = ekf.gyro_scale();
+                Some([s.x, s.y, s.z])
+            }
+            _ => None,
+        };
         let delay_s = match engine {
             Engine::DiskSmoother(d) => {
                 let delay = d.mag_delay_s();
@@ -281,6 +292,7 @@ impl Fuser {
             fixes,
             aid_frame,
             mag_delay_s: delay_s.filter(|_| opts.use_mag && settings.mag_delay_s.is_nan()),
+            gyro_scale,
             unit_warnings: units.warnings(name, opts.use_mag),
             gap_warnings: Vec::new(),
         })
