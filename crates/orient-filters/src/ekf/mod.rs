@@ -51,6 +51,20 @@
 //! * **Rest**: when the sensor is detected at rest (module `rest`), the gyro reading is a direct
 //!   measurement of the bias, which sharpens the bias estimate. In motion the bias is estimated
 //!   through the cross-covariance with the accelerometer-observed tilt.
+//! * **Gyro scale factors** (the `S_g` of the gyro model `p_m = M_g S_g p + β_g` in CH
+//!   Robotics' AN-1008): with [`EkfSettings::gyro_scale_init`] > 0 (the default, causal filter
+//!   only) three more states `s` (`ω_m = (1 + s)∘ω + b`) are estimated, carried as covariance
+//!   blocks beside the 6×6 (`P_xs`, `P_ss`; the 6×6 code is unchanged). Their dynamics add
+//!   `−N δs`, `N = R Δt diag(ω)`, to `δθ` (a scale error is a bias proportional to the rate);
+//!   the low-pass lags behind them as behind the bias (`δθ + J δb + J_s δs`, `J_s ← (1−α)(J_s +
+//!   N)`), which is what makes their sign observable: without the lag term the estimate
+//!   converges to the wrong sign. The tilt and rest updates correct them with the full gain;
+//!   the heading update, whose gain is the heading's alone, does not. A steady rotation makes
+//!   them indistinguishable from the bias; rotations that change direction separate them.
+//! * **Tilt corrections at most every 10 ms**: the low-passed direction carries nothing above
+//!   `1/(2πτ)` (0.08 Hz), so the tilt update runs at the sample nearest each 10-ms boundary,
+//!   with the measurement variance of the interval; the cost no longer grows with the sensor
+//!   rate (BROAD's 286 Hz).
 //!
 //! ## Robustness
 //! Non-finite samples are skipped ([`FilterFlags::sample_rejected`]); zero or negative time
@@ -746,6 +760,7 @@ impl<T: Real> Ekf<T> {
 
     /// [`Self::update_recorded`] without building the estimate: the flags it would have
     /// ([`Self::report`] builds it from the state afterwards).
+    #[cfg(feature = "alloc")]
     pub(crate) fn step_recorded(
         &mut self,
         sample: &ImuSample<T>,

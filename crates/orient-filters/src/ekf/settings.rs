@@ -37,8 +37,16 @@ pub struct EkfSettings {
     /// earlier 3e-5 the tilt drifted by 10° on BROAD's fast rotation trials. Chosen with the
     /// consistency weight, leave-one-folder-out (crates/orient-bench/results/README.md).
     pub gyro_scale_noise_rt_s: f64,
-    /// 1-σ of the gyro's per-axis scale-factor error at start (a fraction; 0 switches the
-    /// online scale estimate off). EXPERIMENT.
+    /// 1-σ of the gyro's per-axis scale-factor error at start, a fraction (the gyro reads
+    /// `(1 + s)·ω`); the causal filter then estimates `s` online (see the module documentation).
+    /// 0 switches the estimate off (a quarter less cost per update: 2318 instead of 3071
+    /// instructions on BROAD trial 06). Default 0.003, the residual the rate-proportional
+    /// noise [`Self::gyro_scale_noise_rt_s`] already assumes. Held out
+    /// (`crates/orient-bench/results/logo_scale.md`): every held-out folder, motion and phone
+    /// picks 0.003 from the rest, except BROAD held out, which the smartphones would give
+    /// 0.0015 (BROAD 1.92 against 1.88 at 0.003 and 2.02 without the estimate). BROAD's gyro
+    /// reads about 0.2–0.6 % off per axis; on the smartphones the estimate moves the mean by
+    /// less than 0.01°.
     pub gyro_scale_init: f64,
     /// Rotation rate at which the accelerometer's gain on the bias is halved, °/s. The bias
     /// gain is faded out with `1 / (1 + (|ω|/rate)²)` (the covariance update uses the Joseph
