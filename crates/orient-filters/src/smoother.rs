@@ -1,9 +1,9 @@
 //! Offline Rauch–Tung–Striebel smoothing over the [`crate::ekf::Ekf`] for recorded logs.
 //!
 //! The forward pass runs the EKF ([`Ekf::for_smoothing`]: with the Bayesian heading update the
-//! recursion needs) and stores, per sample, the predicted and updated
-//! nominal states and error covariances and the error-state transition matrix
-//! ([`StepRecord`]). The backward pass is the RTS recursion (H. E. Rauch, F. Tung,
+//! recursion needs) and stores, per sample, what the backward pass needs of the predicted and
+//! updated nominal states and error covariances and of the error-state transition matrix
+//! ([`StepRecord`]; what the previous record determines is rebuilt from it). The backward pass is the RTS recursion (H. E. Rauch, F. Tung,
 //! C. T. Striebel, "Maximum likelihood estimates of linear dynamic systems", AIAA Journal 3(8),
 //! 1965) written for the error state (as in the error-state smoothers of J. Solà,
 //! arXiv:1711.02508, and of the multiplicative EKF literature):
@@ -26,7 +26,7 @@ use crate::ekf::{
 };
 use crate::support::uninitialised;
 use alloc::vec::Vec;
-use nalgebra::{UnitQuaternion, Vector3};
+use nalgebra::{Matrix3, UnitQuaternion, Vector3};
 use orient_core::filter::{Estimate, OrientationFilter};
 use orient_core::{ImuSample, Real};
 
@@ -398,7 +398,8 @@ fn backward_step<T: Real>(cur: &StepRecord<T>, next: &StepRecord<T>, s: &mut Smo
     let pu = &pu.data.0; // column-major: pu[j][i] = P_upd(i, j)
     // Φ P_upd with Φ = [[I, Φ_θb], [0, I]]: only the attitude rows change.
     // Column-major, built column by column.
-    let ptb = &next.phi_theta_b.data.0; // ptb[k][r] = Φ_θb(r, k)
+    let ptb = phi_theta_b(cur, next);
+    let ptb = &ptb.data.0; // ptb[k][r] = Φ_θb(r, k)
     let mut ct: [[T; 6]; 6] = core::array::from_fn(|c| {
         let p = &pu[c];
         let row = |r: usize| {
@@ -418,7 +419,8 @@ fn backward_step<T: Real>(cur: &StepRecord<T>, next: &StepRecord<T>, s: &mut Smo
     // Column i of Cᵀ is row i of C: c[i][k] = C(i, k).
     let c = &ct;
     let dtheta = log_small(&(s.q * next.q_pred.inverse()));
-    let db = s.b - next.b_pred;
+    // The propagation does not change the bias: the predicted one is k's updated one.
+    let db = s.b - cur.b_upd;
     let d = [dtheta.x, dtheta.y, dtheta.z, db.x, db.y, db.z];
     let mut dx = [T::zero(); 6];
     for (x, ci) in dx.iter_mut().zip(c) {
@@ -465,6 +467,19 @@ fn backward_step<T: Real>(cur: &StepRecord<T>, next: &StepRecord<T>, s: &mut Smo
         }
     }
     finite
+}
+
+/// The block `Φ_θb` of the transition from step k (`cur`) to k+1 (`next`): `−R Δt` after a
+/// propagation, `R` the rotation matrix of k's updated attitude computed as the filter's
+/// `finish` computes it (so the product is the filter's bit for bit), zero when the step left
+/// the state unchanged.
+#[inline(always)]
+fn phi_theta_b<T: Real>(cur: &StepRecord<T>, next: &StepRecord<T>) -> Matrix3<T> {
+    if next.propagated {
+        -(cur.q_upd.to_rotation_matrix().into_inner() * next.dt)
+    } else {
+        Matrix3::zeros()
+    }
 }
 
 /// Solves `A X = B` in place (`b`, column-major as nalgebra's storage: `b[j][i] = B(i, j)`,
@@ -955,6 +970,12 @@ mod tests {
                 }
             }
         }
+    }
+
+    /// The size the [`StepRecord`] documentation gives.
+    #[test]
+    fn step_record_size() {
+        assert_eq!(core::mem::size_of::<StepRecord<f64>>(), 440);
     }
 
     #[test]

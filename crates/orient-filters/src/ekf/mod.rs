@@ -411,16 +411,18 @@ impl<T: Real> core::ops::Index<(usize, usize)> for SymMat6<T> {
     }
 }
 
-/// One forward step of the filter as the Rauch–Tung–Striebel smoother needs it. The two
-/// covariances are stored as their lower triangles ([`SymMat6`]): 528 bytes per step in `f64`
-/// instead of 768 with full matrices, which matters for the smoother over long logs, whose
-/// records do not stay in the cache.
+/// One forward step of the filter as the Rauch–Tung–Striebel smoother needs it. The
+/// covariances are stored as their lower triangles ([`SymMat6`]), and what the previous
+/// step's record already determines is not stored: the predicted bias is the previous updated
+/// one (the propagation does not change it), and the transition
+/// `Φ = [[I, −R Δt], [0, I]]` is rebuilt from the previous updated attitude (`R` its rotation
+/// matrix, computed as the filter computes it) and [`Self::dt`]. 440 bytes per step in `f64`
+/// (768 with full matrices and the stored transition), which matters for the smoother over
+/// long logs, whose records do not stay in the cache.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct StepRecord<T: Real> {
     /// Attitude after the propagation, before the measurement updates.
     pub q_pred: UnitQuaternion<T>,
-    /// Bias after the propagation.
-    pub b_pred: Vector3<T>,
     /// Error-state covariance after the propagation (lower triangle).
     pub p_pred: SymMat6<T>,
     /// Attitude after the measurement updates.
@@ -429,14 +431,19 @@ pub struct StepRecord<T: Real> {
     pub b_upd: Vector3<T>,
     /// Error-state covariance after the measurement updates (lower triangle).
     pub p_upd: SymMat6<T>,
-    /// The non-trivial block of the transition `Φ = [[I, Φ_θb], [0, I]]` from the previous
-    /// step's updated error state to this step's predicted one (`Φ_θb = −R Δt`).
-    pub phi_theta_b: Matrix3<T>,
+    /// The time step of the propagation, s (with [`Self::propagated`]): the transition from
+    /// the previous step's updated error state to this step's predicted one has
+    /// `Φ_θb = −R Δt`, `R` the rotation matrix of the previous updated attitude.
+    pub dt: T,
     /// The filter has a state at this step.
     pub valid: bool,
     /// The state was (re-)initialised at this step: there is no transition from the previous
     /// step.
     pub starts_here: bool,
+    /// The step propagated the previous state over [`Self::dt`]; otherwise (a step that left
+    /// the state unchanged) the transition is the identity and the predicted state is the
+    /// previous updated one.
+    pub propagated: bool,
 }
 
 impl<T: Real> Default for StepRecord<T> {
@@ -444,14 +451,14 @@ impl<T: Real> Default for StepRecord<T> {
     fn default() -> Self {
         Self {
             q_pred: UnitQuaternion::identity(),
-            b_pred: Vector3::zeros(),
             p_pred: SymMat6::from_lower(&Mat6::identity()),
             q_upd: UnitQuaternion::identity(),
             b_upd: Vector3::zeros(),
             p_upd: SymMat6::from_lower(&Mat6::identity()),
-            phi_theta_b: Matrix3::zeros(),
+            dt: T::zero(),
             valid: false,
             starts_here: false,
+            propagated: false,
         }
     }
 }
@@ -748,7 +755,6 @@ impl<T: Real> Ekf<T> {
     fn record_now(&self, rec: &mut StepRecord<T>, pred: bool) {
         if pred {
             rec.q_pred = self.q;
-            rec.b_pred = self.bias;
             copy_cov(&mut rec.p_pred, &self.cov);
         }
         rec.q_upd = self.q;
@@ -762,7 +768,6 @@ impl<T: Real> Ekf<T> {
     #[inline(never)]
     fn record_pred(&self, rec: &mut StepRecord<T>) {
         rec.q_pred = self.q;
-        rec.b_pred = self.bias;
         copy_cov(&mut rec.p_pred, &self.cov);
     }
 
@@ -799,7 +804,7 @@ impl<T: Real> Ekf<T> {
             }
             if let Some(r) = rec.as_deref_mut() {
                 self.record_now(r, true);
-                r.phi_theta_b = Matrix3::zeros();
+                r.propagated = false;
                 r.starts_here = true;
             }
             flags.initialised = true;
@@ -860,7 +865,8 @@ impl<T: Real> Ekf<T> {
         self.q.renormalize_fast();
         self.time_since_init_s += dt;
         if let Some(r) = rec.as_deref_mut() {
-            r.phi_theta_b = -m;
+            r.dt = dt;
+            r.propagated = true;
             r.starts_here = false;
         }
 
@@ -1096,7 +1102,7 @@ impl<T: Real> Ekf<T> {
         flags.initialised = self.initialised;
         if let Some(r) = rec {
             self.record_now(r, true);
-            r.phi_theta_b = Matrix3::zeros();
+            r.propagated = false;
             r.starts_here = false;
         }
         flags
