@@ -393,12 +393,13 @@ pub fn smooth_segmented<T: Real, S: SampleSource<T>>(
 /// `C = Ctᵀ`, `C δ` and `C (P_s − P_pred)` with nalgebra bit for bit, without forming `C` or
 /// copying the state.
 fn backward_step<T: Real>(cur: &StepRecord<T>, next: &StepRecord<T>, s: &mut Smoothed<T>) -> bool {
-    // The records keep the covariances' lower triangles: both are rebuilt in full here.
+    // The record keeps the updated covariance's lower triangle: it is rebuilt in full here.
     let pu = cur.p_upd.to_mat();
+    // The transition and the predicted covariance of k+1, rebuilt from k's record.
+    let (ptb, pp) = predicted(cur, next, &pu);
     let pu = &pu.data.0; // column-major: pu[j][i] = P_upd(i, j)
     // Φ P_upd with Φ = [[I, Φ_θb], [0, I]]: only the attitude rows change.
     // Column-major, built column by column.
-    let ptb = phi_theta_b(cur, next);
     let ptb = &ptb.data.0; // ptb[k][r] = Φ_θb(r, k)
     let mut ct: [[T; 6]; 6] = core::array::from_fn(|c| {
         let p = &pu[c];
@@ -412,7 +413,6 @@ fn backward_step<T: Real>(cur: &StepRecord<T>, next: &StepRecord<T>, s: &mut Smo
         [row(0), row(1), row(2), p[3], p[4], p[5]]
     });
     // Cᵀ = P_pred⁻¹ Φ P_upd (both covariances symmetric).
-    let pp = next.p_pred.to_mat();
     if !solve_spd6(&pp, &mut ct) {
         return false;
     }
@@ -469,16 +469,26 @@ fn backward_step<T: Real>(cur: &StepRecord<T>, next: &StepRecord<T>, s: &mut Smo
     finite
 }
 
-/// The block `Φ_θb` of the transition from step k (`cur`) to k+1 (`next`): `−R Δt` after a
-/// propagation, `R` the rotation matrix of k's updated attitude computed as the filter's
-/// `finish` computes it (so the product is the filter's bit for bit), zero when the step left
-/// the state unchanged.
+/// The block `Φ_θb` of the transition from step k (`cur`, `pu` its updated covariance in
+/// full) to k+1 (`next`) and the predicted covariance of k+1, as the filter computed them:
+/// after a propagation `Φ_θb = −M`, `M = R Δt` with `R` the rotation matrix of k's updated
+/// attitude computed as the filter's `finish` computes it, and `P_pred` the filter's
+/// propagation of `pu` with `M` and the step's noise terms (the same operations on the same
+/// values, so the same result bit for bit); when the step left the state unchanged, zero and
+/// `pu`.
 #[inline(always)]
-fn phi_theta_b<T: Real>(cur: &StepRecord<T>, next: &StepRecord<T>) -> Matrix3<T> {
+fn predicted<T: Real>(
+    cur: &StepRecord<T>,
+    next: &StepRecord<T>,
+    pu: &Mat6<T>,
+) -> (Matrix3<T>, Mat6<T>) {
+    let mut pp = *pu;
     if next.propagated {
-        -(cur.q_upd.to_rotation_matrix().into_inner() * next.dt)
+        let m = cur.q_upd.to_rotation_matrix().into_inner() * next.dt;
+        Ekf::propagate_cov(&mut pp, &m, next.q_theta, next.q_bias);
+        (-m, pp)
     } else {
-        Matrix3::zeros()
+        (Matrix3::zeros(), pp)
     }
 }
 
@@ -577,6 +587,7 @@ pub fn smooth<T: Real>(settings: EkfSettings, samples: &[ImuSample<T>]) -> Vec<E
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::ekf::SymMat6;
     use crate::ekf::tests::{Rng, Sim, errors};
 
     impl<T: Real> SampleSource<T> for &[ImuSample<T>] {
@@ -845,10 +856,12 @@ mod tests {
         assert!(a.cholesky().is_none() && !solve_spd6(&a, &mut Mat6::identity().data.0));
     }
 
-    /// The smallest eigenvalue of `P⁻ − P⁺` of one step, relative to the largest variance.
-    fn min_shrink(r: &StepRecord<f64>) -> f64 {
-        let d = r.p_pred.to_mat() - r.p_upd.to_mat();
-        d.symmetric_eigen().eigenvalues.min() / r.p_pred.to_mat().diagonal().max()
+    /// The smallest eigenvalue of `P⁻ − P⁺` of one step (`r`, after `prev`), relative to the
+    /// largest variance.
+    fn min_shrink(prev: &StepRecord<f64>, r: &StepRecord<f64>) -> f64 {
+        let (_, p_pred) = predicted(prev, r, &prev.p_upd.to_mat());
+        let d = p_pred - r.p_upd.to_mat();
+        d.symmetric_eigen().eigenvalues.min() / p_pred.diagonal().max()
     }
 
     /// A log with a tilted, turning sensor (so that the heading is correlated with the tilt
@@ -885,12 +898,14 @@ mod tests {
         const START: usize = 200;
         let mut causal = Ekf::<f64>::new(settings);
         let mut widened = 0;
+        let mut prev = StepRecord::default();
         for (k, x) in samples.iter().enumerate() {
             let mut r = StepRecord::default();
             causal.update_recorded(x, &mut r);
-            if r.valid && !r.starts_here && k >= START && min_shrink(&r) < -1e-9 {
+            if r.valid && !r.starts_here && k >= START && min_shrink(&prev, &r) < -1e-9 {
                 widened += 1;
             }
+            prev = r;
         }
         assert!(
             widened > samples.len() / 2,
@@ -901,15 +916,17 @@ mod tests {
         let mut f = Ekf::<f64>::for_smoothing(settings);
         let mut forward = Vec::new();
         let mut bad = Vec::new();
+        let mut prev = StepRecord::default();
         for (k, x) in samples.iter().enumerate() {
             let mut r = StepRecord::default();
             forward.push(f.update_recorded(x, &mut r));
             if r.valid && !r.starts_here && k >= START {
-                let m = min_shrink(&r);
+                let m = min_shrink(&prev, &r);
                 if m < -1e-9 {
                     bad.push((k, m));
                 }
             }
+            prev = r;
         }
         assert!(
             bad.is_empty(),
@@ -972,10 +989,117 @@ mod tests {
         }
     }
 
-    /// The size the [`StepRecord`] documentation gives.
+    /// The size the [`StepRecord`] documentation gives (the tests' check field aside).
     #[test]
     fn step_record_size() {
-        assert_eq!(core::mem::size_of::<StepRecord<f64>>(), 440);
+        assert_eq!(
+            core::mem::size_of::<StepRecord<f64>>() - core::mem::size_of::<SymMat6<f64>>(),
+            288
+        );
+    }
+
+    /// A log through every path of a step: a start in motion (the tilt floor, then the
+    /// heading reset), rejected samples, a repeated time stamp, the clock going back, short
+    /// gaps (propagated), a long gap (the attitude re-initialised), gyro saturation and
+    /// accelerometer glitches.
+    fn every_path_log() -> Vec<ImuSample<f64>> {
+        let dt = 0.01;
+        let mut sim = Sim::new(51, dt);
+        sim.gyr_noise = 0.05f64.to_radians();
+        sim.acc_noise = 0.05;
+        sim.mag_noise = 0.5;
+        let mut out = Vec::new();
+        let mut shift = 0.0;
+        for k in 0..3000 {
+            let t = k as f64 * dt;
+            let burst = if (900..960).contains(&k) { 3.0 } else { 0.0 };
+            let w = Vector3::new(0.6 * (0.7 * t).sin() + burst, 0.4 * (0.5 * t).cos(), 0.5);
+            // Moving at the start.
+            let a = Vector3::new((2.5 * t).sin(), (1.7 * t).cos(), 0.3)
+                * if k < 100 { 6.0 } else { 1.0 };
+            let mut x = sim.step::<f64>(w, a, Vector3::zeros());
+            match k {
+                1000 | 1200 => shift += 0.3,
+                2000 => shift += 60.0,
+                _ => {}
+            }
+            x.t_s += shift;
+            match k {
+                300 => x.gyr.x = f64::NAN,
+                301 => x.acc.y = f64::INFINITY,
+                800 => x.acc *= 100.0,
+                _ => {}
+            }
+            out.push(x);
+            if k == 400 || k == 1800 {
+                out.push(x); // the same time stamp again
+            }
+            if k == 500 {
+                let mut back = x;
+                back.t_s -= 0.05; // the clock goes back
+                out.push(back);
+            }
+        }
+        out
+    }
+
+    /// What the records do not store (the predicted bias and covariance, `Φ_θb`) is rebuilt
+    /// from the previous record as the filter computed it, bit for bit, on every path.
+    #[test]
+    fn predicted_state_is_rebuilt_bit_for_bit() {
+        let bits = |m: &Mat6<f64>| m.iter().map(|v| v.to_bits()).collect::<Vec<_>>();
+        let vbits = |v: &Vector3<f64>| v.iter().map(|x| x.to_bits()).collect::<Vec<_>>();
+        let (log, aids) = segment_log();
+        let saturating = EkfSettings {
+            gyro_range_dps: 100.0,
+            ..EkfSettings::default()
+        };
+        for settings in [
+            EkfSettings::default(),
+            EkfSettings::offline_with_frame(EkfSettings::default().frame),
+            saturating,
+        ] {
+            for (samples, aids) in [(&log[..], &aids[..]), (&every_path_log()[..], &[][..])] {
+                for smoothing in [false, true] {
+                    let mut f = if smoothing {
+                        Ekf::<f64>::for_smoothing(settings)
+                    } else {
+                        Ekf::<f64>::new(settings)
+                    };
+                    let mut next = aids.iter().peekable();
+                    let mut prev = StepRecord::default();
+                    let (mut propagated, mut unchanged, mut starts) = (0, 0, 0);
+                    for (k, x) in samples.iter().enumerate() {
+                        while let Some((_, t, v)) = next.next_if(|a| a.0 <= k) {
+                            f.aid_velocity(*t, *v);
+                        }
+                        let bias_before = f.gyro_bias();
+                        let mut r = StepRecord::default();
+                        f.update_recorded(x, &mut r);
+                        if r.valid && r.starts_here {
+                            starts += 1;
+                        } else if r.valid {
+                            assert!(prev.valid, "sample {k}");
+                            assert_eq!(vbits(&bias_before), vbits(&prev.b_upd), "sample {k}");
+                            let (_, p_pred) = predicted(&prev, &r, &prev.p_upd.to_mat());
+                            assert_eq!(bits(&p_pred), bits(&r.p_pred_check.to_mat()), "sample {k}");
+                            if r.propagated {
+                                propagated += 1;
+                            } else {
+                                assert_eq!(r.q_pred, prev.q_upd, "sample {k}");
+                                unchanged += 1;
+                            }
+                        }
+                        prev = r;
+                    }
+                    assert!(propagated > 2000 && starts >= 1, "{propagated} {starts}");
+                    if samples.len() > 3000 {
+                        // The every-path log: its rejected samples and time stamps.
+                        assert!(unchanged >= 5 && starts >= 2, "{unchanged} {starts}");
+                    }
+                }
+            }
+        }
     }
 
     #[test]

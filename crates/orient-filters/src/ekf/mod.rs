@@ -411,20 +411,20 @@ impl<T: Real> core::ops::Index<(usize, usize)> for SymMat6<T> {
     }
 }
 
-/// One forward step of the filter as the Rauch–Tung–Striebel smoother needs it. The
-/// covariances are stored as their lower triangles ([`SymMat6`]), and what the previous
-/// step's record already determines is not stored: the predicted bias is the previous updated
-/// one (the propagation does not change it), and the transition
-/// `Φ = [[I, −R Δt], [0, I]]` is rebuilt from the previous updated attitude (`R` its rotation
-/// matrix, computed as the filter computes it) and [`Self::dt`]. 440 bytes per step in `f64`
-/// (768 with full matrices and the stored transition), which matters for the smoother over
-/// long logs, whose records do not stay in the cache.
+/// One forward step of the filter as the Rauch–Tung–Striebel smoother needs it. The updated
+/// covariance is stored as its lower triangle ([`SymMat6`]), and what the previous step's
+/// record already determines is not stored: the predicted bias is the previous updated one
+/// (the propagation does not change it), the transition `Φ = [[I, −R Δt], [0, I]]` is rebuilt
+/// from the previous updated attitude (`R` its rotation matrix, computed as the filter
+/// computes it) and [`Self::dt`], and the predicted covariance from the previous updated one,
+/// `R Δt` and the two process-noise terms ([`Self::q_theta`], [`Self::q_bias`]) by the
+/// filter's own propagation, bit for bit. 288 bytes per step in `f64`
+/// (768 with both full covariances and the stored transition), which matters for the smoother
+/// over long logs, whose records do not stay in the cache.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct StepRecord<T: Real> {
     /// Attitude after the propagation, before the measurement updates.
     pub q_pred: UnitQuaternion<T>,
-    /// Error-state covariance after the propagation (lower triangle).
-    pub p_pred: SymMat6<T>,
     /// Attitude after the measurement updates.
     pub q_upd: UnitQuaternion<T>,
     /// Bias after the measurement updates.
@@ -435,6 +435,12 @@ pub struct StepRecord<T: Real> {
     /// the previous step's updated error state to this step's predicted one has
     /// `Φ_θb = −R Δt`, `R` the rotation matrix of the previous updated attitude.
     pub dt: T,
+    /// The attitude process noise added by the propagation (with [`Self::propagated`]), rad²
+    /// per axis.
+    pub q_theta: T,
+    /// The bias process noise added by the propagation (with [`Self::propagated`]), (rad/s)²
+    /// per axis.
+    pub q_bias: T,
     /// The filter has a state at this step.
     pub valid: bool,
     /// The state was (re-)initialised at this step: there is no transition from the previous
@@ -444,6 +450,10 @@ pub struct StepRecord<T: Real> {
     /// the state unchanged) the transition is the identity and the predicted state is the
     /// previous updated one.
     pub propagated: bool,
+    /// The predicted covariance as the filter had it (in the crate's tests only: they check
+    /// that the smoother rebuilds it bit for bit).
+    #[cfg(test)]
+    pub p_pred_check: SymMat6<T>,
 }
 
 impl<T: Real> Default for StepRecord<T> {
@@ -451,14 +461,17 @@ impl<T: Real> Default for StepRecord<T> {
     fn default() -> Self {
         Self {
             q_pred: UnitQuaternion::identity(),
-            p_pred: SymMat6::from_lower(&Mat6::identity()),
             q_upd: UnitQuaternion::identity(),
             b_upd: Vector3::zeros(),
             p_upd: SymMat6::from_lower(&Mat6::identity()),
             dt: T::zero(),
+            q_theta: T::zero(),
+            q_bias: T::zero(),
             valid: false,
             starts_here: false,
             propagated: false,
+            #[cfg(test)]
+            p_pred_check: SymMat6::from_lower(&Mat6::identity()),
         }
     }
 }
@@ -755,7 +768,8 @@ impl<T: Real> Ekf<T> {
     fn record_now(&self, rec: &mut StepRecord<T>, pred: bool) {
         if pred {
             rec.q_pred = self.q;
-            copy_cov(&mut rec.p_pred, &self.cov);
+            #[cfg(test)]
+            copy_cov(&mut rec.p_pred_check, &self.cov);
         }
         rec.q_upd = self.q;
         rec.b_upd = self.bias;
@@ -763,12 +777,13 @@ impl<T: Real> Ekf<T> {
         rec.valid = self.initialised;
     }
 
-    /// Records the predicted state alone (without the copy of the covariance into the
-    /// updated one that [`Self::record_now`] makes).
+    /// Records the predicted state alone (its attitude: the rest is rebuilt from the
+    /// previous record, see [`StepRecord`]).
     #[inline(never)]
     fn record_pred(&self, rec: &mut StepRecord<T>) {
         rec.q_pred = self.q;
-        copy_cov(&mut rec.p_pred, &self.cov);
+        #[cfg(test)]
+        copy_cov(&mut rec.p_pred_check, &self.cov);
     }
 
     /// One step of the filter; returns the flags of its estimate ([`Self::report`]).
@@ -860,12 +875,15 @@ impl<T: Real> Ekf<T> {
         if gap {
             q_theta += self.p.gap_rate_var * dt * dt;
         }
-        self.propagate_cov(&m, q_theta, self.p.bias_var_density * dt);
+        let q_bias = self.p.bias_var_density * dt;
+        Self::propagate_cov(&mut self.cov, &m, q_theta, q_bias);
         self.q *= exp_small(&(omega * dt));
         self.q.renormalize_fast();
         self.time_since_init_s += dt;
         if let Some(r) = rec.as_deref_mut() {
             r.dt = dt;
+            r.q_theta = q_theta;
+            r.q_bias = q_bias;
             r.propagated = true;
             r.starts_here = false;
         }
@@ -1273,9 +1291,11 @@ impl<T: Real> Ekf<T> {
     /// `P = [[A, B], [Bᵀ, C]]`: `B' = B − M C`, `A ← A − M Bᵀ − B Mᵀ + M C Mᵀ + q_θ I`, which is
     /// `A − (M B'ᵀ + B Mᵀ) + q_θ I` (`M C Mᵀ = M (M C)ᵀ`, C symmetric: one symmetric product
     /// instead of three), `C ← C + q_b I` (written out on the column arrays, the symmetric
-    /// blocks once).
-    fn propagate_cov(&mut self, m: &Matrix3<T>, q_theta: T, q_bias: T) {
-        let p = &mut self.cov.data.0; // column-major: p[j][i] = P(i, j)
+    /// blocks once). An associated function on `cov` (exactly symmetric: both triangles are
+    /// read), so that the smoother rebuilds a step's predicted covariance from its
+    /// [`StepRecord`] with the same operations, bit for bit.
+    pub(crate) fn propagate_cov(cov: &mut Mat6<T>, m: &Matrix3<T>, q_theta: T, q_bias: T) {
+        let p = &mut cov.data.0; // column-major: p[j][i] = P(i, j)
         let m = &m.data.0; // m[j][i] = M(i, j)
         // The old B: b[k][i] = B(i, k) = P(i, 3 + k).
         let b = [

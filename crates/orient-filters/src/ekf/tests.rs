@@ -589,7 +589,7 @@ fn gaps_and_saturation_are_flagged_and_handled() {
     let e_ok = f_ok.update_recorded(&s1, &mut r_ok);
     assert!(e.flags.gyro_saturated && !e_ok.flags.gyro_saturated);
     let extra = (0.2 * 100f64.to_radians() * 0.01).powi(2);
-    assert!(r.p_pred[(0, 0)] - r_ok.p_pred[(0, 0)] > 0.9 * extra);
+    assert!(r.q_theta - r_ok.q_theta > 0.9 * extra);
 }
 
 /// The same data in NED and in ENU gives the same attitude, converted.
