@@ -1294,6 +1294,7 @@ impl<T: Real> Ekf<T> {
     /// blocks once). An associated function on `cov` (exactly symmetric: both triangles are
     /// read), so that the smoother rebuilds a step's predicted covariance from its
     /// [`StepRecord`] with the same operations, bit for bit.
+    #[inline(always)]
     pub(crate) fn propagate_cov(cov: &mut Mat6<T>, m: &Matrix3<T>, q_theta: T, q_bias: T) {
         let p = &mut cov.data.0; // column-major: p[j][i] = P(i, j)
         let m = &m.data.0; // m[j][i] = M(i, j)
