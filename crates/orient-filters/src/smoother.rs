@@ -567,16 +567,27 @@ fn log_small<T: Real>(q: &UnitQuaternion<T>) -> Vector3<T> {
     }
 }
 
-/// Smooths a whole recorded log: forward EKF, then the RTS backward pass.
+/// Smooths a whole recorded log: forward EKF, then the RTS backward pass. The same estimates
+/// as [`RtsSmoother`]'s `push` and `finish`; with the magnetometer delay learnt online, the
+/// pass that learns it runs over `samples` themselves (the smoother would copy them to run
+/// the recorded pass again).
 pub fn smooth<T: Real>(settings: EkfSettings, samples: &[ImuSample<T>]) -> Vec<Estimate<T>> {
-    let mut s = RtsSmoother::new(settings);
-    match s.replay.as_mut() {
-        Some(r) => r.samples.reserve(samples.len()),
-        None => {
-            s.records.reserve(samples.len());
-            s.forward.reserve(samples.len());
-            s.acc.reserve(samples.len());
+    let mut settings = settings;
+    if settings.mag_delay_s.is_nan() {
+        // [`RtsSmoother::finish`]'s replay: the first pass only updates the state, the
+        // recorded one has the delay it ended on.
+        let mut first = Ekf::<T>::for_smoothing(settings);
+        for x in samples {
+            first.update_state(x);
         }
+        settings = *first.settings();
+        settings.mag_delay_s = first.mag_delay_s().f64();
+    }
+    let mut s = RtsSmoother::new(settings);
+    if s.replay.is_none() {
+        s.records.reserve(samples.len());
+        s.forward.reserve(samples.len());
+        s.acc.reserve(samples.len());
     }
     for x in samples {
         s.push_quiet(x);
