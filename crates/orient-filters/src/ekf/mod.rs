@@ -762,8 +762,8 @@ impl<T: Real> Ekf<T> {
     }
 
     /// Records the current state as the updated one (and as the predicted one with `pred`).
-    /// Not inlined, as [`Self::record_pred`]: the copies out of line keep the step's code
-    /// for the causal filter (without a record) as compact as without them.
+    /// Not inlined: the copies out of line keep the step's code for the causal filter
+    /// (without a record) as compact as without them.
     #[inline(never)]
     fn record_now(&self, rec: &mut StepRecord<T>, pred: bool) {
         if pred {
@@ -778,8 +778,8 @@ impl<T: Real> Ekf<T> {
     }
 
     /// Records the predicted state alone (its attitude: the rest is rebuilt from the
-    /// previous record, see [`StepRecord`]).
-    #[inline(never)]
+    /// previous record, see [`StepRecord`]). Inlined: four values, fewer than a call.
+    #[inline(always)]
     fn record_pred(&self, rec: &mut StepRecord<T>) {
         rec.q_pred = self.q;
         #[cfg(test)]
