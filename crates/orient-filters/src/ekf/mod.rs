@@ -418,9 +418,9 @@ impl<T: Real> core::ops::Index<(usize, usize)> for SymMat6<T> {
 /// from the previous updated attitude (`R` its rotation matrix, computed as the filter
 /// computes it) and [`Self::dt`], and the predicted covariance from the previous updated one,
 /// `R Δt` and the two process-noise terms ([`Self::q_theta`], [`Self::q_bias`]) by the
-/// filter's own propagation, bit for bit. 288 bytes per step in `f64`
-/// (768 with both full covariances and the stored transition), which matters for the smoother
-/// over long logs, whose records do not stay in the cache.
+/// filter's own propagation, bit for bit. 288 bytes per step in `f64` (528 with the
+/// predicted bias, covariance and transition stored, 768 with full matrices), which matters
+/// for the smoother over long logs, whose records do not stay in the cache.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct StepRecord<T: Real> {
     /// Attitude after the propagation, before the measurement updates.
