@@ -273,6 +273,9 @@ const START_WINDOWS: f64 = 1.0;
 /// grow with the sensor rate.
 const TILT_PERIOD_S: f64 = 0.01;
 
+/// Bound of the gyro scale estimate (a fraction), see `flush`.
+const MAX_SCALE_ERROR: f64 = 0.1;
+
 /// `|atan2(y, x)|` within 0.005 rad, without a trigonometric call (for variance estimates on
 /// the hot path): `atan t ≈ t / (1 + 0.28 t²)` on `[0, 1]`, extended by the octant symmetries.
 fn abs_angle<T: Real>(y: T, x: T) -> T {
@@ -1503,7 +1506,10 @@ impl<T: Real> Ekf<T> {
     fn flush(&mut self) {
         let ds = core::mem::replace(&mut self.pending_s, Vector3::zeros());
         if all_finite(ds.as_slice()) {
-            self.scale += ds;
+            // A MEMS gyro's scale error is a few percent at most: beyond ±10 % the estimate
+            // is held (it would be a model failure, not a scale).
+            let lim = T::c(MAX_SCALE_ERROR);
+            self.scale = (self.scale + ds).map(|v| v.max(-lim).min(lim));
         }
         let dx = core::mem::replace(&mut self.pending, Vec6::zeros());
         if dx.iter().all(|x| x.is_zero()) {
@@ -1947,6 +1953,19 @@ impl<T: Real> Ekf<T> {
     fn sanitise_cov(&mut self) {
         let eps = T::c(1e-14);
         let cap = T::pi() * T::pi();
+        if self.scale_on() {
+            // The scale variances stay positive and within their prior (they only shrink).
+            let z = &mut self.cov_ss.data.0;
+            let prior = self.p.scale_init_var;
+            for (i, col) in z.iter_mut().enumerate() {
+                let d = col[i];
+                col[i] = if d > eps * prior {
+                    d.min(prior)
+                } else {
+                    eps * prior
+                };
+            }
+        }
         let p = &mut self.cov.data.0;
         for (i, col) in p.iter_mut().enumerate() {
             // Branch-free: NaN or at most eps becomes eps.

@@ -700,13 +700,13 @@ fn lag_model_learns_the_bias_in_rotation() {
 /// A gyro with scale-factor errors of +0.8 / −0.5 / +0.4 % and a bias, turning back and forth
 /// about all three axes (up to ≈ 100 °/s) for five minutes, 9D. Returns the scale estimate at
 /// the end and the inclination and heading RMS (°) over the last 100 s.
-fn scale_in_rotation<T: Real>(scale_init: f64) -> (Vector3<f64>, f64, f64) {
+fn scale_in_rotation<T: Real>(scale_init: f64, truth: Vector3<f64>) -> (Vector3<f64>, f64, f64) {
     let dt = 0.01;
     let mut sim = Sim::new(5, dt);
     sim.gyr_noise = 0.01f64.to_radians();
     sim.acc_noise = 0.002;
     sim.mag_noise = 0.2;
-    sim.scale = Vector3::new(0.008, -0.005, 0.004);
+    sim.scale = truth;
     sim.bias = Vector3::new(0.2, -0.1, 0.15).map(f64::to_radians);
     sim.q = UnitQuaternion::from_euler_angles(0.2, -0.1, 0.3);
     let settings = EkfSettings {
@@ -740,16 +740,17 @@ fn scale_in_rotation<T: Real>(scale_init: f64) -> (Vector3<f64>, f64, f64) {
 
 #[test]
 fn learns_the_gyro_scale() {
+    let truth = Vector3::new(0.008, -0.005, 0.004);
     for (name, (sc, incl, head), (_, incl0, head0)) in [
         (
             "f64",
-            scale_in_rotation::<f64>(0.003),
-            scale_in_rotation::<f64>(0.0),
+            scale_in_rotation::<f64>(0.003, truth),
+            scale_in_rotation::<f64>(0.0, truth),
         ),
         (
             "f32",
-            scale_in_rotation::<f32>(0.003),
-            scale_in_rotation::<f32>(0.0),
+            scale_in_rotation::<f32>(0.003, truth),
+            scale_in_rotation::<f32>(0.0, truth),
         ),
     ] {
         std::println!(
@@ -760,11 +761,38 @@ fn learns_the_gyro_scale() {
             sc.y * 100.0,
             sc.z * 100.0
         );
-        let err = sc - Vector3::new(0.008, -0.005, 0.004);
+        let err = sc - truth;
         assert!(err.amax() < 1e-3, "{name}: scale error {err:?}");
         assert!(incl < 0.5 * incl0, "{name}: {incl} {incl0}");
         assert!(head < 0.5 * head0, "{name}: {head} {head0}");
     }
+}
+
+/// A scale error ten times the prior (3 % on every axis, a gyro without factory trim): in five
+/// minutes the estimate moves 80 % of the way on x and z, half of it on y (measured 2.43 /
+/// −1.44 / 2.53 %), stays bounded, and the attitude is far better than without it (inclination
+/// 1.4° against 13°, heading 1.1° against 6.9°).
+#[test]
+fn a_large_gyro_scale_error_is_tracked_not_diverged() {
+    let truth = Vector3::new(0.03, -0.03, 0.03);
+    let (sc, incl, head) = scale_in_rotation::<f64>(0.003, truth);
+    let (_, incl0, head0) = scale_in_rotation::<f64>(0.0, truth);
+    std::println!(
+        "3 % scale errors: estimate {:.2} / {:.2} / {:.2} %, inclination {incl:.3}° heading \
+         {head:.3}° (without the estimate {incl0:.3}°, {head0:.3}°)",
+        sc.x * 100.0,
+        sc.y * 100.0,
+        sc.z * 100.0
+    );
+    for k in 0..3 {
+        assert!(
+            sc[k] * truth[k] > 0.0 && sc[k].abs() > 0.4 * truth[k].abs(),
+            "{sc:?}"
+        );
+        assert!(sc[k].abs() < 0.1, "{sc:?}");
+    }
+    assert!(incl.is_finite() && incl < 0.25 * incl0, "{incl} {incl0}");
+    assert!(head.is_finite() && head < 0.25 * head0, "{head} {head0}");
 }
 
 /// Fast rotation about the vertical (200 °/s) with a magnetometer that is 12 ms late: the
