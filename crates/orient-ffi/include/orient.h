@@ -454,6 +454,13 @@ OrientStatus orient_ekf_f64_reset(void *state);
 // As [`orient_ekf_f64_update`]; `out_s` null or writable.
 OrientStatus orient_ekf_f64_mag_delay_s(const void *state, double *out_s);
 
+// The gyro's scale-factor errors the filter estimates online (3 values x, y, z, fractions: the
+// gyro reads `(1 + s)·ω`; zeros when `gyro_scale_init` is 0).
+//
+// # Safety
+// As [`orient_ekf_f64_update`]; `out_scale` null or three writable values.
+OrientStatus orient_ekf_f64_gyro_scale(const void *state, double *out_scale);
+
 // External aid: a velocity fix (3 values, the filter's earth frame, m/s) at time `t_s`; call
 // before the update of the first sample at or after the fix.
 //
@@ -498,6 +505,12 @@ OrientStatus orient_ekf_f32_reset(void *state);
 // # Safety
 // As [`orient_ekf_f64_mag_delay_s`].
 OrientStatus orient_ekf_f32_mag_delay_s(const void *state, double *out_s);
+
+// As [`orient_ekf_f64_gyro_scale`], for a `float` filter.
+//
+// # Safety
+// As [`orient_ekf_f64_gyro_scale`].
+OrientStatus orient_ekf_f32_gyro_scale(const void *state, double *out_scale);
 
 // As [`orient_ekf_f64_aid_velocity`], for a `float` filter.
 //

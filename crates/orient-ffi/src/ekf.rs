@@ -479,6 +479,26 @@ mod imp {
         })
     }
 
+    pub unsafe fn gyro_scale<T: Real>(mem: *const c_void, out: *mut f64, tag: u32) -> OrientStatus {
+        guard(|| {
+            if out.is_null() {
+                return OrientStatus::ErrNull;
+            }
+            // SAFETY: forwarded contract.
+            match unsafe { slot_ref::<EkfState<T>>(mem, tag) } {
+                Ok(st) => {
+                    let s = st.ekf.gyro_scale();
+                    for k in 0..3 {
+                        // SAFETY: non-null, three writable values (caller).
+                        unsafe { out.add(k).write(s[k].f64()) };
+                    }
+                    OrientStatus::Ok
+                }
+                Err(e) => e,
+            }
+        })
+    }
+
     pub unsafe fn aid_velocity<T: Real>(
         mem: *mut c_void,
         t_s: f64,
@@ -584,6 +604,20 @@ pub unsafe extern "C" fn orient_ekf_f64_mag_delay_s(
     unsafe { imp::mag_delay_s::<f64>(state, out_s, TAG_F64) }
 }
 
+/// The gyro's scale-factor errors the filter estimates online (3 values x, y, z, fractions: the
+/// gyro reads `(1 + s)·ω`; zeros when `gyro_scale_init` is 0).
+///
+/// # Safety
+/// As [`orient_ekf_f64_update`]; `out_scale` null or three writable values.
+#[unsafe(no_mangle)]
+pub unsafe extern "C" fn orient_ekf_f64_gyro_scale(
+    state: *const c_void,
+    out_scale: *mut f64,
+) -> OrientStatus {
+    // SAFETY: forwarded contract.
+    unsafe { imp::gyro_scale::<f64>(state, out_scale, TAG_F64) }
+}
+
 /// External aid: a velocity fix (3 values, the filter's earth frame, m/s) at time `t_s`; call
 /// before the update of the first sample at or after the fix.
 ///
@@ -674,6 +708,19 @@ pub unsafe extern "C" fn orient_ekf_f32_mag_delay_s(
 ) -> OrientStatus {
     // SAFETY: forwarded contract.
     unsafe { imp::mag_delay_s::<f32>(state, out_s, TAG_F32) }
+}
+
+/// As [`orient_ekf_f64_gyro_scale`], for a `float` filter.
+///
+/// # Safety
+/// As [`orient_ekf_f64_gyro_scale`].
+#[unsafe(no_mangle)]
+pub unsafe extern "C" fn orient_ekf_f32_gyro_scale(
+    state: *const c_void,
+    out_scale: *mut f64,
+) -> OrientStatus {
+    // SAFETY: forwarded contract.
+    unsafe { imp::gyro_scale::<f32>(state, out_scale, TAG_F32) }
 }
 
 /// As [`orient_ekf_f64_aid_velocity`], for a `float` filter.

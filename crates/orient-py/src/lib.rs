@@ -509,6 +509,7 @@ fn report_dict<'py>(py: Python<'py>, r: &orient::FuseReport) -> PyResult<Bound<'
     d.set_item("scored", r.score.scored)?;
     d.set_item("rmse_deg", r.score.rmse_deg().map(|v| v.to_vec()))?;
     d.set_item("mag_delay_s", r.mag_delay_s)?;
+    d.set_item("gyro_scale", r.gyro_scale.map(|s| s.to_vec()))?;
     d.set_item("fixes", r.fixes)?;
     d.set_item("aid_frame", r.aid_frame.map(|f| f.to_string()))?;
     let w: Vec<&String> = r.gap_warnings.iter().chain(&r.unit_warnings).collect();

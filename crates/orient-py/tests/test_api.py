@@ -66,6 +66,9 @@ def test_fuse_outputs(excerpt):
     assert r.flags["rest"].dtype == bool
     assert np.isfinite(r.sigma_deg).all() and np.isfinite(r.gyro_bias).all()
     assert r.mag_delay_s is not None
+    # The gyro's scale factors, estimated online (a few tenths of a percent at most here).
+    assert r.gyro_scale is not None and len(r.gyro_scale) == 3
+    assert all(abs(s) < 0.02 for s in r.gyro_scale)
     # Scored against the reference (ENU) like `orient fuse --ref-frame enu`.
     err = orient.fuse_log(EXCERPT, frame="enu").rmse_deg
     assert err[0] < 5.0
@@ -93,6 +96,8 @@ def test_fuse_variants(excerpt):
     assert six.mag_delay_s is None
     smooth = orient.fuse(g, a, m, t_s=t, smooth=True)
     assert smooth.quat.shape == (3000, 4)
+    assert smooth.gyro_scale is None
+    assert orient.fuse(g, a, m, t_s=t, settings={"gyro_scale_init": 0.0}).gyro_scale is None
     rate = orient.fuse(g, a, m, rate_hz=285.7)
     np.testing.assert_allclose(rate.t_s[1], 1 / 285.7)
     for f in orient.FILTERS:

@@ -168,6 +168,7 @@ fn same_as_rust<T: orient_core::Real>(
     init: unsafe extern "C" fn(*mut c_void, usize, *const OrientEkfSettings) -> S,
     update: unsafe extern "C" fn(*mut c_void, *const OrientSample<T>, *mut OrientEstimate<T>) -> S,
     estimate: unsafe extern "C" fn(*const c_void, u32, *mut OrientEstimate<T>) -> S,
+    gyro_scale: unsafe extern "C" fn(*const c_void, *mut f64) -> S,
     size: usize,
 ) {
     let s = default_settings(ORIENT_FRAME_NED);
@@ -203,6 +204,16 @@ fn same_as_rust<T: orient_core::Real>(
         assert_eq!(enu.q_wxyz, orient_core::attitude::quat_to_wxyz(&q));
         assert_eq!(enu.frame, ORIENT_FRAME_ENU);
     }
+    // The online gyro scale estimate, as the Rust filter's.
+    let mut sc = [f64::NAN; 3];
+    assert_eq!(unsafe { gyro_scale(m, sc.as_mut_ptr()) }, S::Ok);
+    let want = rust.gyro_scale();
+    assert_eq!(sc, [want.x.f64(), want.y.f64(), want.z.f64()]);
+    assert!(
+        sc.iter().any(|v| *v != 0.0),
+        "the scale is estimated by default"
+    );
+    assert_eq!(unsafe { gyro_scale(m, std::ptr::null_mut()) }, S::ErrNull);
 }
 
 #[test]
@@ -211,6 +222,7 @@ fn f64_filter_equals_the_rust_filter() {
         orient_ekf_f64_init,
         orient_ekf_f64_update,
         orient_ekf_f64_estimate,
+        orient_ekf_f64_gyro_scale,
         orient_ekf_f64_size(),
     );
 }
@@ -221,6 +233,7 @@ fn f32_filter_equals_the_rust_filter() {
         orient_ekf_f32_init,
         orient_ekf_f32_update,
         orient_ekf_f32_estimate,
+        orient_ekf_f32_gyro_scale,
         orient_ekf_f32_size(),
     );
 }

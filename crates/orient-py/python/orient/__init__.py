@@ -159,6 +159,9 @@ class FuseResult:
         (``fuse_log`` on a log with reference quaternions), else None.
     mag_delay_s : the magnetometer delay the EKF estimated online, s (None when fixed by the
         ``mag_delay_s`` setting, or without magnetometer).
+    gyro_scale : the gyro's scale-factor errors (x, y, z, fractions: the gyro reads
+        ``(1 + s)·ω``) the causal EKF estimated online (None for the smoother, other filters,
+        or ``gyro_scale_init`` 0).
     warnings : warnings about the input (implausible units, time gaps).
     """
 
@@ -172,6 +175,7 @@ class FuseResult:
     frame: str = "ned"
     rmse_deg: Optional[Tuple[float, float, float]] = None
     mag_delay_s: Optional[float] = None
+    gyro_scale: Optional[Tuple[float, float, float]] = None
     warnings: List[str] = field(default_factory=list)
     notes: List[str] = field(default_factory=list)
     _euler_deg: Optional[np.ndarray] = field(default=None, repr=False, compare=False)
@@ -217,6 +221,7 @@ def _result(d: Dict[str, Any], frame: str) -> FuseResult:
         frame=frame,
         rmse_deg=tuple(r["rmse_deg"]) if r["rmse_deg"] is not None else None,
         mag_delay_s=r["mag_delay_s"],
+        gyro_scale=None if r["gyro_scale"] is None else tuple(r["gyro_scale"]),
         warnings=list(r["warnings"]),
         notes=list(r.get("notes", [])),
         **d,
