@@ -531,8 +531,9 @@ pub struct Ekf<T: Real> {
     lag_j: Matrix3<T>,
     /// The same for the first stage of the low-pass.
     lag_j1: Matrix3<T>,
-    /// The same for the scale error (single-stage low-pass only).
+    /// The same for the scale error.
     lag_js: Matrix3<T>,
+    lag_js1: Matrix3<T>,
     lpf_age_s: T,
     /// Mean square wander per horizontal axis of the τ low-pass direction about the 3τ one
     /// (rad², exponential average over [`EkfSettings::acc_consistency_window_s`]).
@@ -607,6 +608,7 @@ impl<T: Real> Ekf<T> {
             lag_j: Matrix3::zeros(),
             lag_j1: Matrix3::zeros(),
             lag_js: Matrix3::zeros(),
+            lag_js1: Matrix3::zeros(),
             lpf_age_s: T::zero(),
             acc_wander_var: T::zero(),
             f_slow: Vector3::zeros(),
@@ -1046,6 +1048,10 @@ impl<T: Real> Ekf<T> {
             if two_stage {
                 self.lag_j1 = (self.lag_j1 + m) * keep;
                 self.lag_j = (self.lag_j + m) * keep + self.lag_j1 * alpha;
+                if scale_on {
+                    self.lag_js1 = (self.lag_js1 + n) * keep;
+                    self.lag_js = (self.lag_js + n) * keep + self.lag_js1 * alpha;
+                }
             } else {
                 self.lag_j = (self.lag_j + m) * keep;
                 if scale_on {
@@ -1271,6 +1277,7 @@ impl<T: Real> Ekf<T> {
         self.f_slow = self.f_lpf;
         self.lag_j = Matrix3::zeros();
         self.lag_js = Matrix3::zeros();
+        self.lag_js1 = Matrix3::zeros();
         self.lag_j1 = Matrix3::zeros();
         self.lpf_age_s = T::zero();
         self.tilt_dt = T::zero();
@@ -1325,6 +1332,7 @@ impl<T: Real> Ekf<T> {
         self.f_slow = self.f_lpf;
         self.lag_j = Matrix3::zeros();
         self.lag_js = Matrix3::zeros();
+        self.lag_js1 = Matrix3::zeros();
         self.lag_j1 = Matrix3::zeros();
         self.lpf_age_s = T::zero();
         self.tilt_dt = T::zero();
@@ -1370,6 +1378,7 @@ impl<T: Real> Ekf<T> {
         let rzm = rz.to_rotation_matrix().into_inner();
         self.lag_j = rzm * self.lag_j;
         self.lag_js = rzm * self.lag_js;
+        self.lag_js1 = rzm * self.lag_js1;
         self.lag_j1 = rzm * self.lag_j1;
         for j in 0..6 {
             self.cov[(2, j)] = T::zero();
@@ -1434,7 +1443,8 @@ impl<T: Real> Ekf<T> {
     /// Whether the gyro scale is estimated (causal filter only).
     #[inline(always)]
     fn scale_on(&self) -> bool {
-        self.p.scale_init_var > T::zero() && !self.full_heading_gain
+        // (Its sign is observable only through the low-pass lag, so it needs the lag model.)
+        self.p.scale_init_var > T::zero() && !self.full_heading_gain && self.settings.acc_lag_model
     }
 
     /// The scale error's part of the propagation, before [`Self::propagate_cov`]. With
@@ -1530,7 +1540,8 @@ impl<T: Real> Ekf<T> {
             // bias (keeps the measurement model `δθ + J δb` exact for a constant bias).
             self.f_lpf = rotate_small(&(dth + self.lag_j * db + self.lag_js * ds), &self.f_lpf);
             if two_stage {
-                self.f_lpf1 = rotate_small(&(dth + self.lag_j1 * db), &self.f_lpf1);
+                self.f_lpf1 =
+                    rotate_small(&(dth + self.lag_j1 * db + self.lag_js1 * ds), &self.f_lpf1);
             }
         } else {
             self.f_lpf = rotate_small(&dth, &self.f_lpf);
