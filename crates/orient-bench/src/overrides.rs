@@ -33,6 +33,12 @@ fn check_value(key: &str, v: f64) -> Result<(), BenchError> {
             if signed { "" } else { " and not negative" }
         )));
     }
+    if key == "gyro_scale_init" && v > 0.1 {
+        return Err(BenchError::Setting(format!(
+            "gyro_scale_init: {v} is not a plausible gyro scale-factor error (at most 0.1; it is \
+             a fraction: 0.3 % is 0.003)"
+        )));
+    }
     if key == "mag_delay_s" && v.abs() > 1.0 {
         return Err(BenchError::Setting(format!(
             "mag_delay_s: {v} s is not a plausible magnetometer delay (|d| ≤ 1 s; it is in \
@@ -146,6 +152,8 @@ mod tests {
         assert!(settings_override(&mut s, "gyro_noise_dps_rt_hz=-1").is_err());
         assert!(settings_override(&mut s, "mag_delay_s=5").is_err());
         assert!(settings_override(&mut s, "mag_delay_s=-0.01").is_ok());
+        assert!(settings_override(&mut s, "gyro_scale_init=0.3").is_err());
+        assert!(settings_override(&mut s, "gyro_scale_init=0.01").is_ok());
         assert!(settings_override(&mut s, "acc_gate_g=inf").is_err());
         let e = settings_override(&mut s, "nonsense=1")
             .unwrap_err()

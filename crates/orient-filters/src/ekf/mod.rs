@@ -230,7 +230,7 @@ impl<T: Real> Params<T> {
             init_heading_var: c(sq(s.init_heading_sigma_deg * d2r)),
             settle_factor: c(1.0 / sq(s.settle_gain.max(1.0))),
             settle_s: c(s.settle_s),
-            scale_init_var: c(sq(s.gyro_scale_init.max(0.0))),
+            scale_init_var: c(sq(s.gyro_scale_init.max(0.0).min(MAX_SCALE_ERROR))),
         }
     }
 }

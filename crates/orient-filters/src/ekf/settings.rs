@@ -39,6 +39,7 @@ pub struct EkfSettings {
     pub gyro_scale_noise_rt_s: f64,
     /// 1-σ of the gyro's per-axis scale-factor error at start, a fraction (the gyro reads
     /// `(1 + s)·ω`); the causal filter then estimates `s` online (see the module documentation).
+    /// At most 0.1 (larger values are taken as 0.1, the bound of the estimate).
     /// 0 switches the estimate off (a quarter less cost per update: 2318 instead of 3071
     /// instructions on BROAD trial 06). Default 0.003, the residual the rate-proportional
     /// noise [`Self::gyro_scale_noise_rt_s`] already assumes. Held out
