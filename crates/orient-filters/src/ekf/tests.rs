@@ -394,6 +394,11 @@ fn settles<T: Real>(seed: u64) {
             worst = (worst.0.max(h), worst.1.max(i));
         }
     }
+    std::println!(
+        "seed {seed}: worst after 2 s heading {:.3}°, inclination {:.3}°",
+        worst.0.to_degrees(),
+        worst.1.to_degrees()
+    );
     assert!(
         worst.0.to_degrees() < 2.0 && worst.1.to_degrees() < 1.0,
         "seed {seed}: after 2 s heading {}°, inclination {}°",
