@@ -32,9 +32,10 @@ fn fuse_csv_on_the_bundled_excerpt_is_unchanged() {
         // (at most 3e-13°); the quaternions are unchanged.
         // Then the rest update as three scalar updates (the same posterior, rounding-level:
         // at most 3.4e-6° on BROAD).
-        // Session 9: the online gyro scale estimate and tilt corrections at most every 10 ms
-        // (the excerpt: 2.73 / 2.69 / 0.45 → 2.63 / 2.58 / 0.51 total / heading / incl).
-        (&["--frame", "enu"], 6_722_368, 0x4763_6174_cc08_eac8),
+        // Session 9: the online gyro scale estimate, tilt and heading corrections at most
+        // every 10 ms (the excerpt: 2.73 / 2.69 / 0.45 → 2.54 / 2.49 / 0.51 total / heading /
+        // incl).
+        (&["--frame", "enu"], 6_722_013, 0x3944_4222_970b_4494),
         (
             &["--frame", "enu", "--smooth"],
             // Session 6: the smoother's forward pass has the Bayesian heading update.

@@ -61,10 +61,11 @@
 //!   converges to the wrong sign. The tilt and rest updates correct them with the full gain;
 //!   the heading update, whose gain is the heading's alone, does not. A steady rotation makes
 //!   them indistinguishable from the bias; rotations that change direction separate them.
-//! * **Tilt corrections at most every 10 ms**: the low-passed direction carries nothing above
+//! * **Corrections at most every 10 ms**: the low-passed direction carries nothing above
 //!   `1/(2πτ)` (0.08 Hz), so the tilt update runs at the sample nearest each 10-ms boundary,
-//!   with the measurement variance of the interval; the cost no longer grows with the sensor
-//!   rate (BROAD's 286 Hz).
+//!   with the measurement variance of the interval; the causal filter's heading update likewise
+//!   uses the field at most every 10 ms (its errors are not white at a few hundred Hz). Neither
+//!   the sensors' weights nor the cost grow with the sampling rate (BROAD's 286 Hz).
 //!
 //! ## Robustness
 //! Non-finite samples are skipped ([`FilterFlags::sample_rejected`]); zero or negative time
@@ -230,7 +231,7 @@ impl<T: Real> Params<T> {
             init_heading_var: c(sq(s.init_heading_sigma_deg * d2r)),
             settle_factor: c(1.0 / sq(s.settle_gain.max(1.0))),
             settle_s: c(s.settle_s),
-            scale_init_var: c(sq(s.gyro_scale_init.max(0.0).min(MAX_SCALE_ERROR))),
+            scale_init_var: c(sq(s.gyro_scale_init.clamp(0.0, MAX_SCALE_ERROR))),
         }
     }
 }
@@ -268,10 +269,11 @@ pub(crate) const MAG_DELAY_PRIOR_S: f64 = 0.02;
 /// constants: the tilt covariance floor fades over it and the bias is not learnt from the tilt.
 const START_WINDOWS: f64 = 1.0;
 
-/// Shortest interval between two tilt corrections, s (see the accelerometer update in `step`):
-/// 100 Hz, far above the low-pass's bandwidth, so that the cost of the correction does not
-/// grow with the sensor rate.
-const TILT_PERIOD_S: f64 = 0.01;
+/// Shortest interval between two tilt corrections, and between two heading corrections of the
+/// causal filter, s (see `step`): 100 Hz, the smartphones' rate, far above the accelerometer
+/// low-pass's bandwidth, so that neither the weight of a sensor nor the cost of a step grows
+/// with the sampling rate.
+const CORRECTION_PERIOD_S: f64 = 0.01;
 
 /// Bound of the gyro scale estimate (a fraction), see `flush`.
 const MAX_SCALE_ERROR: f64 = 0.1;
@@ -1106,14 +1108,14 @@ impl<T: Real> Ekf<T> {
         }
         let acc_usable = use_acc && acc_ok && f_norm > self.p.tilt_min_f;
         // The low-passed direction carries nothing above 1/(2πτ) (0.08 Hz at τ = 2 s): it is
-        // corrected on at most every TILT_PERIOD_S, over the time since the last correction
+        // corrected on at most every CORRECTION_PERIOD_S, over the time since the last correction
         // (the sample nearest each period boundary), whatever the sensor rate.
         self.tilt_dt = if acc_usable {
             self.tilt_dt + dt_r
         } else {
             T::zero()
         };
-        if acc_usable && self.tilt_dt + dt_r * T::c(0.5) >= T::c(TILT_PERIOD_S) {
+        if acc_usable && self.tilt_dt + dt_r * T::c(0.5) >= T::c(CORRECTION_PERIOD_S) {
             let dt_t = self.tilt_dt;
             self.tilt_dt = T::zero();
             // The nominal density plus the accelerometer's measured inconsistency with the
@@ -1152,6 +1154,16 @@ impl<T: Real> Ekf<T> {
         }
 
         // ---- magnetometer: heading only -----------------------------------------------------
+        // The causal filter corrects the heading at most every CORRECTION_PERIOD_S too, over
+        // the time since the field it last used (`dt_mag`): the field's errors (inhomogeneity,
+        // calibration residual, the magnetometer's own filtering) are far from white at a few
+        // hundred Hz, and counting every sample as new information overweights the field. The
+        // smoother's forward pass keeps every sample (its recursion is unchanged).
+        let mag = mag.filter(|_| {
+            self.full_heading_gain
+                || !self.heading_initialised
+                || T::c(s.t_s - self.t_last_mag) + dt_r * T::c(0.5) >= T::c(CORRECTION_PERIOD_S)
+        });
         if let Some(raw) = mag {
             // The field was sampled `d` before the gyro: bring it to the gyro's time with the
             // body-frame kinematics of a fixed earth vector, ṁ = −ω × m.

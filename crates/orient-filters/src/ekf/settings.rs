@@ -40,12 +40,12 @@ pub struct EkfSettings {
     /// 1-σ of the gyro's per-axis scale-factor error at start, a fraction (the gyro reads
     /// `(1 + s)·ω`); the causal filter then estimates `s` online (see the module documentation).
     /// At most 0.1 (larger values are taken as 0.1, the bound of the estimate).
-    /// 0 switches the estimate off (a quarter less cost per update: 2318 instead of 3071
-    /// instructions on BROAD trial 06). Default 0.003, the residual the rate-proportional
+    /// 0 switches the estimate off (2053 instead of 2859 instructions per update on BROAD trial
+    /// 06). Default 0.003, the residual the rate-proportional
     /// noise [`Self::gyro_scale_noise_rt_s`] already assumes. Held out
     /// (`crates/orient-bench/results/logo_scale.md`): every held-out folder, motion and phone
     /// picks 0.003 from the rest, except BROAD held out, which the smartphones would give
-    /// 0.0015 (BROAD 1.92 against 1.88 at 0.003 and 2.02 without the estimate). BROAD's gyro
+    /// 0.0015 (BROAD 1.88 against 1.84 at 0.003 and 1.98 without the estimate). BROAD's gyro
     /// reads about 0.2–0.6 % off per axis; on the smartphones the estimate moves the mean by
     /// less than 0.01°.
     pub gyro_scale_init: f64,
