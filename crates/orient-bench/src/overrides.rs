@@ -33,10 +33,11 @@ fn check_value(key: &str, v: f64) -> Result<(), BenchError> {
             if signed { "" } else { " and not negative" }
         )));
     }
-    if key == "gyro_scale_init" && v > 0.1 {
+    if key == "gyro_scale_init" && v > EkfSettings::GYRO_SCALE_INIT_MAX {
         return Err(BenchError::Setting(format!(
-            "gyro_scale_init: {v} is not a plausible gyro scale-factor error (at most 0.1; it is \
-             a fraction: 0.3 % is 0.003)"
+            "gyro_scale_init: {v} is not a plausible gyro scale-factor error (at most {}; it is \
+             a fraction: 0.3 % is 0.003)",
+            EkfSettings::GYRO_SCALE_INIT_MAX
         )));
     }
     if key == "mag_delay_s" && v.abs() > 1.0 {

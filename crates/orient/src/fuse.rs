@@ -262,7 +262,7 @@ impl Fuser {
             spill: _,
         } = self;
         let gyro_scale = match &engine {
-            Engine::Ekf(ekf) if settings.gyro_scale_init > 0.0 => {
+            Engine::Ekf(ekf) if ekf.gyro_scale_estimated() => {
                 let s = ekf.gyro_scale();
                 Some([s.x, s.y, s.z])
             }

@@ -276,7 +276,7 @@ const START_WINDOWS: f64 = 1.0;
 const CORRECTION_PERIOD_S: f64 = 0.01;
 
 /// Bound of the gyro scale estimate (a fraction), see `flush`.
-const MAX_SCALE_ERROR: f64 = 0.1;
+const MAX_SCALE_ERROR: f64 = EkfSettings::GYRO_SCALE_INIT_MAX;
 
 /// `|atan2(y, x)|` within 0.005 rad, without a trigonometric call (for variance estimates on
 /// the hot path): `atan t ≈ t / (1 + 0.28 t²)` on `[0, 1]`, extended by the octant symmetries.
@@ -654,6 +654,13 @@ impl<T: Real> Ekf<T> {
         self.scale
     }
 
+    /// Whether this filter estimates the gyro scale factors (see
+    /// [`EkfSettings::gyro_scale_init`]; never in the smoother's forward pass, nor without the
+    /// low-pass lag model).
+    pub fn gyro_scale_estimated(&self) -> bool {
+        self.scale_on()
+    }
+
     /// The settings the filter runs with.
     pub fn settings(&self) -> &EkfSettings {
         &self.settings
@@ -918,7 +925,8 @@ impl<T: Real> Ekf<T> {
                 }
             }
         }
-        let omega = if self.scale_on() {
+        let scale_on = self.scale_on();
+        let omega = if scale_on {
             (gyr - self.bias).component_div(&(Vector3::repeat(T::one()) + self.scale))
         } else {
             gyr - self.bias
@@ -934,7 +942,6 @@ impl<T: Real> Ekf<T> {
             q_theta += self.p.gap_rate_var * dt * dt;
         }
         // `N = M diag(ω)`: the attitude error's sensitivity to the scale error.
-        let scale_on = self.scale_on();
         let n = if scale_on {
             let mut n = m;
             for c in 0..3 {

@@ -351,6 +351,10 @@ impl EkfSettings {
     /// 1.65 / 1.65 and 3.69 / 3.56 / 3.50 / 3.60 / 3.91. Default 0.6, between the two.
     pub const OFFLINE_MAG_CONSISTENCY_GAIN: f64 = 0.6;
 
+    /// The largest [`Self::gyro_scale_init`] the filter uses (and the bound of its scale
+    /// estimate): a MEMS gyro's scale error is a few percent at most.
+    pub const GYRO_SCALE_INIT_MAX: f64 = 0.1;
+
     /// The default settings without magnetometer (6D).
     pub fn without_mag(mut self) -> Self {
         self.use_mag = false;
