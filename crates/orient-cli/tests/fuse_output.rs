@@ -35,13 +35,16 @@ fn fuse_csv_on_the_bundled_excerpt_is_unchanged() {
         // Session 9: the online gyro scale estimate, tilt and heading corrections at most
         // every 10 ms (the excerpt: 2.73 / 2.69 / 0.45 → 2.54 / 2.49 / 0.51 total / heading /
         // incl).
-        (&["--frame", "enu"], 6_722_013, 0x3944_4222_970b_4494),
+        // Session 10: one covariance propagation per correction tick, rest updates on 100-ms
+        // means (2.54 / 2.49 / 0.51 → 2.53 / 2.48 / 0.51).
+        (&["--frame", "enu"], 6_720_228, 0xdf48_7627_3099_f47e),
         (
             &["--frame", "enu", "--smooth"],
             // Session 6: the smoother's forward pass has the Bayesian heading update.
             // Session 9: its tilt corrections at most every 10 ms.
-            6_738_744,
-            0x25d1_f19c_6193_5d18,
+            // Session 10: rest updates on 100-ms means (3.235 → 3.228 total).
+            6_738_377,
+            0xcdb4_f691_04fb_fbb7,
         ),
         (&["--filter", "madgwick"], 4_814_669, 0x91cf_5b68_85e1_e29e),
     ];

@@ -996,7 +996,7 @@ mod tests {
                         }
                         let mut r = StepRecord::default();
                         f.update_recorded(x, &mut r);
-                        let p = f.covariance();
+                        let p = &f.covariance();
                         assert_eq!(bits(p), bits(&p.transpose()), "sample {k}");
                         assert_eq!(bits(&r.p_upd.to_mat()), bits(p), "sample {k}");
                     }

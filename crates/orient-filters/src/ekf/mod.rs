@@ -64,8 +64,13 @@
 //! * **Corrections at most every 10 ms**: the low-passed direction carries nothing above
 //!   `1/(2πτ)` (0.08 Hz), so the tilt update runs at the sample nearest each 10-ms boundary,
 //!   with the measurement variance of the interval; the causal filter's heading update likewise
-//!   uses the field at most every 10 ms (its errors are not white at a few hundred Hz). Neither
-//!   the sensors' weights nor the cost grow with the sampling rate (BROAD's 286 Hz).
+//!   uses the field at most every 10 ms (its errors are not white at a few hundred Hz), and at
+//!   rest the bias is measured by the mean gyro reading of each 100-ms interval (for white gyro
+//!   noise the same information as every sample). The causal filter propagates the covariance
+//!   once per interval too: the transitions of the steps in between compose exactly (`Φ =
+//!   [[I, −M, −N], [0, I, 0], [0, 0, I]]` multiplies by adding `M` and `N`), see
+//!   `DeferredTransition`. Neither the sensors' weights nor the cost grow with the sampling
+//!   rate (BROAD's 286 Hz).
 //!
 //! ## Robustness
 //! Non-finite samples are skipped ([`FilterFlags::sample_rejected`]); zero or negative time
@@ -113,7 +118,6 @@ struct Params<T: Real> {
     sat_excess: T,
     acc_tau: T,
     acc_var_density: T,
-    acc_adapt_scale: T,
     acc_outlier: T,
     /// `acc_outlier²`.
     acc_outlier2: T,
@@ -126,6 +130,12 @@ struct Params<T: Real> {
     acc_cons_rate: T,
     inv_g: T,
     inv_acc_tau: T,
+    /// The time constant of one low-pass stage (τ, or τ/2 with two stages; 0: no low-pass)
+    /// and its inverse.
+    stage_tau: T,
+    inv_stage_tau: T,
+    inv_acc_adapt_scale: T,
+    inv_rest_tau: T,
     /// Reported-covariance floors: tilt variance per axis and heading variance, rad².
     floor_tilt_var: T,
     floor_heading_var: T,
@@ -149,7 +159,6 @@ struct Params<T: Real> {
     mag_innov_max_reject: T,
     rest_gyr_th: T,
     rest_acc_th: T,
-    rest_tau: T,
     rest_min: T,
     rest_var_density: T,
     max_dt: T,
@@ -171,6 +180,11 @@ impl<T: Real> Params<T> {
             .frame
             .magnetic_field::<f64>(1.0, 0.0, s.mag_declination_deg * d2r);
         let sq = |x: f64| x * x;
+        let stage_tau = if s.acc_lpf_order >= 2 {
+            s.acc_lpf_tau_s.max(0.0) * 0.5
+        } else {
+            s.acc_lpf_tau_s.max(0.0)
+        };
         let g: T = c(s.gravity_m_s2);
         let acc_outlier: T = c(s.acc_outlier_g * s.gravity_m_s2);
         Self {
@@ -191,7 +205,6 @@ impl<T: Real> Params<T> {
             sat_excess: c(s.gyro_saturation_excess),
             acc_tau: c(s.acc_lpf_tau_s.max(0.0)),
             acc_var_density: c(sq(s.acc_noise_deg_rt_hz * d2r)),
-            acc_adapt_scale: c((s.acc_adapt_scale_g * s.gravity_m_s2).max(1e-9)),
             acc_outlier,
             acc_outlier2: acc_outlier * acc_outlier,
             tilt_min_f: T::c(0.1) * g,
@@ -200,6 +213,10 @@ impl<T: Real> Params<T> {
             acc_cons_rate: c(1.0 / s.acc_consistency_window_s.max(1e-6)),
             inv_g: c(1.0 / s.gravity_m_s2),
             inv_acc_tau: c(1.0 / s.acc_lpf_tau_s.max(1e-9)),
+            stage_tau: c(stage_tau),
+            inv_stage_tau: c(1.0 / stage_tau.max(1e-9)),
+            inv_acc_adapt_scale: c(1.0 / (s.acc_adapt_scale_g * s.gravity_m_s2).max(1e-9)),
+            inv_rest_tau: c(1.0 / s.rest_lpf_tau_s.max(1e-9)),
             floor_tilt_var: c(floors(s).0),
             floor_heading_var: c(floors(s).1),
             acc_cons_gain: c(2.0 * s.acc_consistency_gain * s.acc_lpf_tau_s.max(0.0)),
@@ -222,7 +239,6 @@ impl<T: Real> Params<T> {
             mag_innov_max_reject: c(s.mag_innovation_max_reject_s),
             rest_gyr_th: c(s.rest_gyr_threshold_dps * d2r),
             rest_acc_th: c(s.rest_acc_threshold_m_s2),
-            rest_tau: c(s.rest_lpf_tau_s.max(1e-9)),
             rest_min: c(s.rest_min_s),
             rest_var_density: c(sq(s.rest_bias_noise_dps_rt_hz * d2r)),
             max_dt: c(s.max_dt_s.max(1e-6)),
@@ -248,8 +264,9 @@ fn libm_atan2(y: f64, x: f64) -> f64 {
 pub(crate) fn exp_small<T: Real>(v: &Vector3<T>) -> UnitQuaternion<T> {
     let t2 = v.norm_squared();
     if t2 < T::c(0.01) {
-        let c = T::one() - t2 / T::c(8.0) + t2 * t2 / T::c(384.0);
-        let sc = T::c(0.5) - t2 / T::c(48.0) + t2 * t2 / T::c(3840.0);
+        // (Products with the reciprocals: no division on the hot path.)
+        let c = T::one() - t2 * T::c(1.0 / 8.0) + t2 * t2 * T::c(1.0 / 384.0);
+        let sc = T::c(0.5) - t2 * T::c(1.0 / 48.0) + t2 * t2 * T::c(1.0 / 3840.0);
         UnitQuaternion::new_unchecked(nalgebra::Quaternion::new(c, v.x * sc, v.y * sc, v.z * sc))
     } else {
         UnitQuaternion::from_scaled_axis(*v)
@@ -275,8 +292,49 @@ const START_WINDOWS: f64 = 1.0;
 /// with the sampling rate.
 const CORRECTION_PERIOD_S: f64 = 0.01;
 
+/// Interval of the rest update's mean gyro reading, s (at the first correction tick after
+/// it). The bias it measures changes over minutes, and for white gyro noise the mean of an
+/// interval carries the same information as its samples: the interval is a cost, not a
+/// tuning (BROAD and the smartphones score the same to the third decimal at 10 ms, 30 ms and
+/// 100 ms); it is short against the rest detector's minimum rest time (1.5 s).
+const REST_PERIOD_S: f64 = 0.1;
+
 /// Bound of the gyro scale estimate (a fraction), see `flush`.
 const MAX_SCALE_ERROR: f64 = EkfSettings::GYRO_SCALE_INIT_MAX;
+
+/// The covariance transitions of the steps since the covariance was last propagated. The
+/// causal filter propagates the covariance only when an update needs it, and at least every
+/// [`CORRECTION_PERIOD_S`] (about one step in three at 286 Hz): `Φ_k = [[I, −M_k, −N_k], [0,
+/// I, 0], [0, 0, I]]` (`M_k = R_k Δt_k`, `N_k = M_k diag(ω_k)`) compose exactly into the same
+/// form with `ΣM_k` and `ΣN_k`. The process noise of the interval is added at its end: the
+/// terms this drops (the bias noise of step k carried through the later steps, `−q_b,k S_k`
+/// and `q_b,k S_k S_kᵀ` with `S_k` the sum of the later `M`) are smaller than the exact ones of
+/// the same interval (`−ΣM C`) by the ratio of the bias variance's growth over 10 ms to the
+/// bias variance itself, far below the rounding of any output. The attitude variance reported
+/// between two propagations adds the gyro noise accumulated since the last one (`q_θ`), not
+/// the bias and scale terms: its σ is within 0.1 % of the exact one (the test
+/// `reported_sigma_between_propagations_is_the_exact_one`); [`Ekf::covariance`] is exact.
+#[derive(Clone, Copy, Debug)]
+struct DeferredTransition<T: Real> {
+    m: Matrix3<T>,
+    n: Matrix3<T>,
+    q_theta: T,
+    q_bias: T,
+    /// Whether any step is pending.
+    any: bool,
+}
+
+impl<T: Real> DeferredTransition<T> {
+    fn new() -> Self {
+        Self {
+            m: Matrix3::zeros(),
+            n: Matrix3::zeros(),
+            q_theta: T::zero(),
+            q_bias: T::zero(),
+            any: false,
+        }
+    }
+}
 
 /// `|atan2(y, x)|` within 0.005 rad, without a trigonometric call (for variance estimates on
 /// the hot path): `atan t ≈ t / (1 + 0.28 t²)` on `[0, 1]`, extended by the octant symmetries.
@@ -522,7 +580,16 @@ pub struct Ekf<T: Real> {
     /// of the next step uses it. Every path that changes `q` ends in `finish`, which sets it.
     rot: Matrix3<T>,
     bias: Vector3<T>,
+    /// The error-state covariance as of the last propagation (see `deferred`).
     cov: Mat6<T>,
+    /// The transitions since `cov` (and `cov_xs`, `cov_ss`) were last propagated.
+    deferred: DeferredTransition<T>,
+    /// The covariance changed in this step (it is kept positive and bounded then).
+    cov_dirty: bool,
+    /// At rest: the sum of `ω_m Δt` and of `Δt` over the samples of the current interval
+    /// ([`REST_PERIOD_S`]; the rest update measures the bias with their mean).
+    rest_gyr_sum: Vector3<T>,
+    rest_dt: T,
     /// Low-pass filtered specific force in the earth frame of the current estimate (output of
     /// the second of two cascaded first-order stages).
     f_lpf: Vector3<T>,
@@ -550,8 +617,14 @@ pub struct Ekf<T: Real> {
     mag_wander_var: T,
     /// Time since the last tilt correction, s.
     tilt_dt: T,
+    /// Time since the last correction tick, s: the tilt, rest and (causal) heading corrections
+    /// and the covariance propagation run together at the ticks, about every
+    /// [`CORRECTION_PERIOD_S`] (see `step`), so that one propagation serves them all.
+    tick_dt: T,
     /// Estimated per-axis gyro scale-factor error `s` (`gyr = (1 + s)·ω + b`).
     scale: Vector3<T>,
+    /// `1 / (1 + s)`, per axis (updated with `scale`).
+    scale_inv: Vector3<T>,
     /// Covariance of the error state with the scale error (6×3) and of the scale error.
     cov_xs: SMatrix<T, 6, 3>,
     cov_ss: Matrix3<T>,
@@ -605,6 +678,10 @@ impl<T: Real> Ekf<T> {
             rot: Matrix3::identity(),
             bias: Vector3::zeros(),
             cov: Mat6::identity(),
+            deferred: DeferredTransition::new(),
+            cov_dirty: false,
+            rest_gyr_sum: Vector3::zeros(),
+            rest_dt: T::zero(),
             f_lpf: Vector3::zeros(),
             f_lpf1: Vector3::zeros(),
             lag_j: Matrix3::zeros(),
@@ -624,7 +701,9 @@ impl<T: Real> Ekf<T> {
             m_lpf_ok: false,
             mag_wander_var: T::zero(),
             tilt_dt: T::zero(),
+            tick_dt: T::zero(),
             scale: Vector3::zeros(),
+            scale_inv: Vector3::repeat(T::one()),
             cov_xs: SMatrix::zeros(),
             cov_ss: Matrix3::zeros(),
             pending_s: Vector3::zeros(),
@@ -682,9 +761,19 @@ impl<T: Real> Ekf<T> {
         self.bias
     }
 
-    /// The current error-state covariance `[δθ (earth frame), δb]`.
-    pub fn covariance(&self) -> &Mat6<T> {
-        &self.cov
+    /// The current error-state covariance `[δθ (earth frame), δb]` (propagated to the last
+    /// sample: a copy, the filter itself propagates only when it needs to).
+    pub fn covariance(&self) -> Mat6<T> {
+        let mut cov = self.cov;
+        let mut xs = self.cov_xs;
+        Self::apply_transition(
+            &mut cov,
+            &mut xs,
+            &self.cov_ss,
+            &self.deferred,
+            self.scale_on(),
+        );
+        cov
     }
 
     /// True once the attitude has been initialised.
@@ -902,6 +991,18 @@ impl<T: Real> Ekf<T> {
         // Densities are converted to per-sample variances with the nominal step.
         let dt_r = dt.min(self.p.max_dt);
         flags.time_gap = gap;
+        // A correction tick: the causal filter's heading is due (a new field sample at least
+        // CORRECTION_PERIOD_S after the one it last used: regular spacing, the field's errors
+        // being correlated at short lags), or the period has passed since the last tick.
+        let half = dt_r * T::c(0.5);
+        let period = T::c(CORRECTION_PERIOD_S);
+        let heading_due = mag.is_some() && T::c(s.t_s - self.t_last_mag) + half >= period;
+        self.tick_dt += dt_r;
+        let tick = (heading_due && self.heading_initialised && !self.full_heading_gain)
+            || self.tick_dt + half >= period;
+        if tick {
+            self.tick_dt = T::zero();
+        }
 
         let range = self.p.gyro_range;
         let gyr_sat =
@@ -927,7 +1028,7 @@ impl<T: Real> Ekf<T> {
         }
         let scale_on = self.scale_on();
         let omega = if scale_on {
-            (gyr - self.bias).component_div(&(Vector3::repeat(T::one()) + self.scale))
+            (gyr - self.bias).component_mul(&self.scale_inv)
         } else {
             gyr - self.bias
         };
@@ -949,13 +1050,22 @@ impl<T: Real> Ekf<T> {
                     n[(r, c)] *= omega[c];
                 }
             }
-            self.propagate_scale_blocks(&m, &n, &omega);
+            self.deferred.n += n;
             n
         } else {
             Matrix3::zeros()
         };
         let q_bias = self.p.bias_var_density * dt;
-        Self::propagate_cov(&mut self.cov, &m, q_theta, q_bias);
+        let d = &mut self.deferred;
+        d.m += m;
+        d.q_theta += q_theta;
+        d.q_bias += q_bias;
+        d.any = true;
+        // The smoother's records hold each step's transition; a gap is judged on the
+        // propagated covariance.
+        if rec.is_some() || self.full_heading_gain || gap {
+            self.propagate_deferred();
+        }
         self.q *= exp_small(&(omega * dt));
         self.q.renormalize_fast();
         self.time_since_init_s += dt;
@@ -1017,18 +1127,15 @@ impl<T: Real> Ekf<T> {
         // One first-order stage of τ, or two cascaded stages of τ/2 each (a critically damped
         // second-order low-pass with the same mean delay and a −40 dB/decade roll-off). A
         // growing window at start (α ≥ Δt/age) lets the filter settle quickly.
+        // (α = max(Δt/age, Δt/τ_stage): the first is the larger while age < τ_stage.)
         let two_stage = self.settings.acc_lpf_order >= 2;
-        let mut alpha = dt / self.lpf_age_s;
-        if self.p.acc_tau > T::zero() {
-            let tau = if two_stage {
-                self.p.acc_tau * T::c(0.5)
-            } else {
-                self.p.acc_tau
-            };
-            alpha = alpha.max(dt / tau);
+        let alpha = if !(self.p.stage_tau > T::zero()) {
+            T::one()
+        } else if self.lpf_age_s < self.p.stage_tau {
+            dt / self.lpf_age_s
         } else {
-            alpha = T::one();
-        }
+            dt * self.p.inv_stage_tau
+        };
         let alpha = alpha.min(T::one());
         if two_stage {
             self.f_lpf1 += (f_inst - self.f_lpf1) * alpha;
@@ -1041,7 +1148,7 @@ impl<T: Real> Ekf<T> {
             // both low-passes with the attitude, so with gravity alone they agree whatever the
             // tilt error. The wander of the τ low-pass about the 3τ one is the part of the
             // linear acceleration (and of the gyro error) the τ low-pass did not average out.
-            let a3 = (alpha / T::c(3.0)).min(T::one());
+            let a3 = (alpha * T::c(1.0 / 3.0)).min(T::one());
             self.f_slow += (f_inst - self.f_slow) * a3;
             let d = (self.f_lpf - self.f_slow) * self.p.inv_g;
             let h2 = (d.x * d.x + d.y * d.y) * T::c(0.5);
@@ -1076,16 +1183,32 @@ impl<T: Real> Ekf<T> {
                 &self.bias,
                 &s.acc,
                 dt,
-                self.p.rest_tau,
+                self.p.inv_rest_tau,
                 self.p.rest_gyr_th,
                 self.p.rest_acc_th,
                 self.p.rest_min,
             );
             if at_rest {
                 flags.rest = true;
-                let r = self.p.rest_var_density / dt_r;
-                self.update_bias_at_rest(&(s.gyr - self.bias), r);
+                // The mean reading of each REST_PERIOD_S interval measures the bias (white gyro
+                // noise: the same information as every sample).
+                self.rest_gyr_sum += s.gyr * dt_r;
+                self.rest_dt += dt_r;
+                if tick && self.rest_dt + half >= T::c(REST_PERIOD_S) {
+                    let mean = self.rest_gyr_sum / self.rest_dt;
+                    let r = self.p.rest_var_density / self.rest_dt;
+                    self.rest_gyr_sum = Vector3::zeros();
+                    self.rest_dt = T::zero();
+                    self.propagate_deferred();
+                    self.update_bias_at_rest(&(mean - self.bias), r);
+                }
+            } else {
+                self.rest_gyr_sum = Vector3::zeros();
+                self.rest_dt = T::zero();
             }
+        } else {
+            self.rest_gyr_sum = Vector3::zeros();
+            self.rest_dt = T::zero();
         }
 
         // ---- accelerometer: tilt ----------------------------------------------------------
@@ -1109,20 +1232,20 @@ impl<T: Real> Ekf<T> {
         } else {
             self.acc_reject_s = T::zero();
         }
-        let adapt = dev_eff / self.p.acc_adapt_scale;
+        let adapt = dev_eff * self.p.inv_acc_adapt_scale;
         if adapt > T::one() {
             flags.acc_rejected = true;
         }
         let acc_usable = use_acc && acc_ok && f_norm > self.p.tilt_min_f;
         // The low-passed direction carries nothing above 1/(2πτ) (0.08 Hz at τ = 2 s): it is
-        // corrected on at most every CORRECTION_PERIOD_S, over the time since the last correction
-        // (the sample nearest each period boundary), whatever the sensor rate.
+        // corrected at the correction ticks (the sample nearest each CORRECTION_PERIOD_S
+        // boundary), over the time since the last correction, whatever the sensor rate.
         self.tilt_dt = if acc_usable {
             self.tilt_dt + dt_r
         } else {
             T::zero()
         };
-        if acc_usable && self.tilt_dt + dt_r * T::c(0.5) >= T::c(CORRECTION_PERIOD_S) {
+        if acc_usable && tick && self.tilt_dt + half >= period {
             let dt_t = self.tilt_dt;
             self.tilt_dt = T::zero();
             // The nominal density plus the accelerometer's measured inconsistency with the
@@ -1152,6 +1275,7 @@ impl<T: Real> Ekf<T> {
             } else {
                 beta
             };
+            self.propagate_deferred();
             self.update_tilt(&z, var, beta);
             for i in 0..2 {
                 if self.cov[(i, i)] < start_floor {
@@ -1161,16 +1285,14 @@ impl<T: Real> Ekf<T> {
         }
 
         // ---- magnetometer: heading only -----------------------------------------------------
-        // The causal filter corrects the heading at most every CORRECTION_PERIOD_S too, over
-        // the time since the field it last used (`dt_mag`): the field's errors (inhomogeneity,
-        // calibration residual, the magnetometer's own filtering) are far from white at a few
-        // hundred Hz, and counting every sample as new information overweights the field. The
-        // smoother's forward pass keeps every sample (its recursion is unchanged).
-        let mag = mag.filter(|_| {
-            self.full_heading_gain
-                || !self.heading_initialised
-                || T::c(s.t_s - self.t_last_mag) + dt_r * T::c(0.5) >= T::c(CORRECTION_PERIOD_S)
-        });
+        // The causal filter corrects the heading at most every CORRECTION_PERIOD_S too (its
+        // ticks), over the time since the field it last used (`dt_mag`): the field's errors
+        // (inhomogeneity, calibration residual, the magnetometer's own filtering) are far from
+        // white at a few hundred Hz, and counting every sample as new information overweights
+        // the field. The smoother's forward pass keeps every sample (its recursion is
+        // unchanged).
+        let mag =
+            mag.filter(|_| self.full_heading_gain || !self.heading_initialised || heading_due);
         if let Some(raw) = mag {
             // The field was sampled `d` before the gyro: bring it to the gyro's time with the
             // body-frame kinematics of a fixed earth vector, ṁ = −ω × m.
@@ -1178,6 +1300,7 @@ impl<T: Real> Ekf<T> {
             let mag = raw - wxm * self.mag_delay;
             let dt_mag = T::c(s.t_s - self.t_last_mag).max(dt_r).min(T::one());
             self.t_last_mag = s.t_s;
+            self.propagate_deferred();
             if !self.heading_initialised {
                 self.align_heading(&mag);
             } else {
@@ -1205,8 +1328,14 @@ impl<T: Real> Ekf<T> {
         }
 
         flags.initialised = true;
+        if tick {
+            self.propagate_deferred();
+        }
         self.flush();
-        self.sanitise_cov();
+        if self.cov_dirty {
+            self.cov_dirty = false;
+            self.sanitise_cov();
+        }
         if !(all_finite(self.q.coords.as_slice()) && fin(&self.bias)) {
             // Numerically lost (should not happen): start again from the next sample.
             self.reset();
@@ -1269,7 +1398,10 @@ impl<T: Real> Ekf<T> {
         self.q = q;
         self.bias = Vector3::zeros();
         self.cov = Mat6::zeros();
+        self.deferred = DeferredTransition::new();
+        self.cov_dirty = true;
         self.scale = Vector3::zeros();
+        self.scale_inv = Vector3::repeat(T::one());
         self.cov_xs = SMatrix::zeros();
         self.cov_ss = Matrix3::identity() * self.p.scale_init_var;
         self.start_motion_var = self.start_tilt_var(s) - self.p.init_tilt_var;
@@ -1466,60 +1598,111 @@ impl<T: Real> Ekf<T> {
         self.p.scale_init_var > T::zero() && !self.full_heading_gain && self.settings.acc_lag_model
     }
 
-    /// The scale error's part of the propagation, before [`Self::propagate_cov`]. With
-    /// `N = M diag(ω)` (`δθ̇ = −R (δb + ω∘δs)`), `X = P_θs`, `Y = P_bs`, `Z = P_ss`:
-    /// `X' = X − M Y − N Z`, `P_θb` loses `N Yᵀ` (here, so that `propagate_cov`, which then
-    /// subtracts `M C`, works on the full `B`), and `P_θθ` gains `N Z Nᵀ − N Xᵀ − X Nᵀ` (the
-    /// rest of `Φ P Φᵀ`, the `M`-terms with the modified `B` being `propagate_cov`'s).
-    fn propagate_scale_blocks(&mut self, m: &Matrix3<T>, n: &Matrix3<T>, omega: &Vector3<T>) {
-        let m = &m.data.0; // m[c][r] = M(r, c)
-        let n = &n.data.0;
-        let xs = &mut self.cov_xs.data.0; // xs[k][i] = P(i, s_k): rows 0..3 X, 3..6 Y
-        let z = &self.cov_ss.data.0; // z[k][l] = Z(l, k)
-        let p = &mut self.cov.data.0;
-        // X' = X − M (Y + diag(ω) Z) (M Y + N Z with N = M diag(ω)), column by column;
-        // N Yᵀ for P_θb; Z Nᵀ for the θθ terms.
-        let mut x_new = [[T::zero(); 3]; 3];
-        let mut nyt = [[T::zero(); 3]; 3]; // nyt[j][i] = (N Yᵀ)(i, j)
-        let mut znt = [[T::zero(); 3]; 3]; // znt[j][k] = (Z Nᵀ)(k, j)
+    /// Propagates the covariance over the pending transitions (see [`DeferredTransition`]).
+    fn propagate_deferred(&mut self) {
+        if self.deferred.any {
+            let scale_on = self.scale_on();
+            Self::apply_transition(
+                &mut self.cov,
+                &mut self.cov_xs,
+                &self.cov_ss,
+                &self.deferred,
+                scale_on,
+            );
+            self.deferred = DeferredTransition::new();
+            self.cov_dirty = true;
+        }
+    }
+
+    /// `P ← Φ P Φᵀ + Q` for the composed transition `d` (nothing when none is pending).
+    #[inline(always)]
+    fn apply_transition(
+        cov: &mut Mat6<T>,
+        xs: &mut SMatrix<T, 6, 3>,
+        ss: &Matrix3<T>,
+        d: &DeferredTransition<T>,
+        scale_on: bool,
+    ) {
+        if d.any {
+            if scale_on {
+                Self::propagate_cov_scale(cov, xs, ss, d);
+            } else {
+                Self::propagate_cov(cov, &d.m, d.q_theta, d.q_bias);
+            }
+        }
+    }
+
+    /// [`Self::propagate_cov`] with the scale states: `Φ = [[I, −G], [0, I]]` with `G = [M N]`
+    /// (one step: `N = M diag(ω)`, `δθ̇ = −R (δb + ω∘δs)`; several: the sums) acting on the six
+    /// states `[δb, δs]` the way `M` acts on `δb` alone. With `B̄ = [P_θb P_θs]` and `C̄` their
+    /// covariance (`[[C, Y], [Yᵀ, Z]]`, `Y = P_bs`, `Z = P_ss`): `B̄' = B̄ − G C̄` (`B − M C −
+    /// N Yᵀ` and `X − M Y − N Z`), `A ← A − (G B̄'ᵀ + B̄ Gᵀ) + q_θ I` (the same symmetric
+    /// product as for the bias alone), `C ← C + q_b I`, `Z` unchanged.
+    #[inline(always)]
+    fn propagate_cov_scale(
+        cov: &mut Mat6<T>,
+        cov_xs: &mut SMatrix<T, 6, 3>,
+        cov_ss: &Matrix3<T>,
+        d: &DeferredTransition<T>,
+    ) {
+        let p = &mut cov.data.0; // p[j][i] = P(i, j)
+        let xs = &mut cov_xs.data.0; // xs[k][i] = P(i, s_k): rows 0..3 X, 3..6 Y
+        let z = &cov_ss.data.0; // z[k][l] = Z(l, k)
+        let m = &d.m.data.0; // m[c][r] = M(r, c)
+        let n = &d.n.data.0;
+        // The old B and X: b[c][i] = B(i, c), x[k][i] = X(i, k).
+        let b = [
+            [p[3][0], p[3][1], p[3][2]],
+            [p[4][0], p[4][1], p[4][2]],
+            [p[5][0], p[5][1], p[5][2]],
+        ];
+        let x = [
+            [xs[0][0], xs[0][1], xs[0][2]],
+            [xs[1][0], xs[1][1], xs[1][2]],
+            [xs[2][0], xs[2][1], xs[2][2]],
+        ];
+        for c in 0..3 {
+            for i in 0..3 {
+                // B'(i, c) = B(i, c) − Σ_e M(i, e) C(e, c) − Σ_e N(i, e) Y(c, e)
+                let mut g = m[0][i] * p[3 + c][3] + n[0][i] * xs[0][3 + c];
+                for e in 1..3 {
+                    g += m[e][i] * p[3 + c][3 + e] + n[e][i] * xs[e][3 + c];
+                }
+                let v = b[c][i] - g;
+                p[3 + c][i] = v;
+                p[i][3 + c] = v;
+            }
+        }
         for k in 0..3 {
-            let g = [
-                xs[k][3] + omega[0] * z[k][0],
-                xs[k][4] + omega[1] * z[k][1],
-                xs[k][5] + omega[2] * z[k][2],
-            ];
             for i in 0..3 {
-                x_new[k][i] = xs[k][i] - (m[0][i] * g[0] + m[1][i] * g[1] + m[2][i] * g[2]);
+                // X'(i, k) = X(i, k) − Σ_e M(i, e) Y(e, k) − Σ_e N(i, e) Z(e, k)
+                let mut g = m[0][i] * xs[k][3] + n[0][i] * z[k][0];
+                for e in 1..3 {
+                    g += m[e][i] * xs[k][3 + e] + n[e][i] * z[k][e];
+                }
+                xs[k][i] = x[k][i] - g;
             }
         }
-        for j in 0..3 {
-            for i in 0..3 {
-                nyt[j][i] =
-                    n[0][i] * xs[0][3 + j] + n[1][i] * xs[1][3 + j] + n[2][i] * xs[2][3 + j];
-                znt[j][i] = z[0][i] * n[0][j] + z[1][i] * n[1][j] + z[2][i] * n[2][j];
-            }
-        }
-        // P_θθ += N (Z Nᵀ) − N Xᵀ − X Nᵀ (symmetric: one triangle, written to both).
-        for j in 0..3 {
-            for i in 0..=j {
-                let mut e = T::zero();
+        for i in 0..3 {
+            for j in i..3 {
+                // (G B̄'ᵀ + B̄ Gᵀ)(i, j)
+                let mut g = m[0][i] * p[3][j] + b[0][i] * m[0][j];
+                for e in 1..3 {
+                    g += m[e][i] * p[3 + e][j] + b[e][i] * m[e][j];
+                }
                 for k in 0..3 {
-                    e += n[k][i] * (znt[j][k] - xs[k][j]) - xs[k][i] * n[k][j];
+                    g += n[k][i] * xs[k][j] + x[k][i] * n[k][j];
                 }
-                p[j][i] += e;
-                if i != j {
-                    p[i][j] += e;
+                let mut a = p[j][i] - g;
+                if i == j {
+                    a += d.q_theta;
                 }
+                p[j][i] = a;
+                p[i][j] = a;
             }
         }
-        for j in 0..3 {
-            for i in 0..3 {
-                p[3 + j][i] -= nyt[j][i];
-                p[i][3 + j] -= nyt[j][i];
-            }
-        }
-        for k in 0..3 {
-            xs[k][..3].copy_from_slice(&x_new[k]);
+        for i in 0..3 {
+            p[3 + i][3 + i] += d.q_bias;
         }
     }
 
@@ -1534,11 +1717,12 @@ impl<T: Real> Ekf<T> {
     /// state).
     fn flush(&mut self) {
         let ds = core::mem::replace(&mut self.pending_s, Vector3::zeros());
-        if all_finite(ds.as_slice()) {
+        if !ds.iter().all(|x| x.is_zero()) && all_finite(ds.as_slice()) {
             // A MEMS gyro's scale error is a few percent at most: beyond ±10 % the estimate
             // is held (it would be a model failure, not a scale).
             let lim = T::c(MAX_SCALE_ERROR);
             self.scale = (self.scale + ds).map(|v| v.max(-lim).min(lim));
+            self.scale_inv = self.scale.map(|v| T::one() / (T::one() + v));
         }
         let dx = core::mem::replace(&mut self.pending, Vec6::zeros());
         if dx.iter().all(|x| x.is_zero()) {
@@ -2037,7 +2221,14 @@ impl<T: Real> Ekf<T> {
         // Rᵀ(R a − g u) = a − g Rᵀu, and Rᵀu is the earth z row of R times the sign of up.
         let gs = self.p.g_s;
         let lin_body = acc - Vector3::new(rot[(2, 0)], rot[(2, 1)], rot[(2, 2)]) * gs;
-        let reported = reported_att_cov(&self.cov, self.p.floor_tilt_var, self.p.floor_heading_var);
+        // (Between two propagations: plus the gyro noise since the last, see
+        // `DeferredTransition`.)
+        let q = self.deferred.q_theta;
+        let reported = reported_att_cov(
+            &self.cov,
+            self.p.floor_tilt_var + q,
+            self.p.floor_heading_var + q,
+        );
         Estimate {
             q: self.q,
             frame: self.settings.frame,

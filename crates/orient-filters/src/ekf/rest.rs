@@ -42,7 +42,7 @@ impl<T: Real> RestDetector<T> {
         bias: &Vector3<T>,
         acc: &Vector3<T>,
         dt_s: T,
-        tau_s: T,
+        inv_tau_s: T,
         gyr_th: T,
         acc_th: T,
         min_s: T,
@@ -54,7 +54,7 @@ impl<T: Real> RestDetector<T> {
             self.time_s = T::zero();
             return false;
         }
-        let a = (dt_s / tau_s).min(T::one());
+        let a = (dt_s * inv_tau_s).min(T::one());
         self.gyr_lp += (gyr - self.gyr_lp) * a;
         self.acc_lp += (acc - self.acc_lp) * a;
         let still = (gyr - self.gyr_lp).norm_squared() < gyr_th * gyr_th

@@ -1105,3 +1105,133 @@ fn rest_update_equals_the_textbook_form() {
     assert!((f.pending - k * r).norm() < 1e-12);
     assert_eq!(f.cov, f.cov.transpose());
 }
+
+/// The deferred propagation (the transitions of several steps composed, see
+/// `DeferredTransition`) against the dense 9×9 `Φ_k P Φ_kᵀ + Q_k` step by step, with and
+/// without the scale states: exact (to rounding) without bias noise; with it, off by no more
+/// than the dropped `q_b`-terms, a tiny fraction of what the steps added.
+#[test]
+fn deferred_propagation_equals_the_steps() {
+    type M9 = SMatrix<f64, 9, 9>;
+    let mut rng = Rng::new(23);
+    for (scale_on, q_bias) in [(true, 0.0), (false, 0.0), (true, 1e-9), (false, 1e-9)] {
+        let mut l = M9::zeros();
+        for i in 0..9 {
+            for j in 0..=i {
+                l[(i, j)] = rng.normal() * 0.1;
+            }
+            l[(i, i)] += 0.5;
+        }
+        let mut p9 = l * l.transpose() * 1e-3;
+        if !scale_on {
+            for i in 0..9 {
+                for j in 6..9 {
+                    if i != j {
+                        p9[(i, j)] = 0.0;
+                        p9[(j, i)] = 0.0;
+                    }
+                }
+            }
+        }
+        let mut cov: Mat6<f64> = p9.fixed_view::<6, 6>(0, 0).into_owned();
+        let mut xs: SMatrix<f64, 6, 3> = p9.fixed_view::<6, 3>(0, 6).into_owned();
+        let ss: Matrix3<f64> = p9.fixed_view::<3, 3>(6, 6).into_owned();
+        let p_start = p9;
+        let mut d = DeferredTransition::<f64>::new();
+        let dt = 0.0035;
+        let mut q = UnitQuaternion::from_scaled_axis(Vector3::new(0.3, -0.2, 1.0));
+        for _ in 0..3 {
+            let w = Vector3::new(rng.normal(), rng.normal(), rng.normal()) * 3.0;
+            let m = q.to_rotation_matrix().into_inner() * dt;
+            let n = if scale_on {
+                m * Matrix3::from_diagonal(&w)
+            } else {
+                Matrix3::zeros()
+            };
+            let q_theta = 1e-7 * (1.0 + w.norm_squared());
+            let mut phi = M9::identity();
+            phi.fixed_view_mut::<3, 3>(0, 3).copy_from(&(-m));
+            phi.fixed_view_mut::<3, 3>(0, 6).copy_from(&(-n));
+            let mut qk = M9::zeros();
+            for i in 0..3 {
+                qk[(i, i)] = q_theta;
+                qk[(3 + i, 3 + i)] = q_bias;
+            }
+            p9 = phi * p9 * phi.transpose() + qk;
+            d.m += m;
+            d.n += n;
+            d.q_theta += q_theta;
+            d.q_bias += q_bias;
+            d.any = true;
+            q *= UnitQuaternion::from_scaled_axis(w * dt);
+        }
+        Ekf::<f64>::apply_transition(&mut cov, &mut xs, &ss, &d, scale_on);
+        let added = (p9 - p_start).norm();
+        let mut err = (cov - p9.fixed_view::<6, 6>(0, 0)).norm();
+        if scale_on {
+            err = err.max((xs - p9.fixed_view::<6, 3>(0, 6)).norm());
+        }
+        // The dropped terms: `−q_b S_k` in both triangles of P_θb (and `q_b S_k S_kᵀ`, of
+        // second order), `‖S_k‖ ≤ √3 Δt (steps after k)`: 0 + 1 + 2 steps.
+        let dropped = 2.0 * 3f64.sqrt() * q_bias * dt * 3.0 * 1.01;
+        let bound = 1e-15 + dropped;
+        assert!(dropped < 1e-5 * added);
+        assert!(
+            err <= bound,
+            "scale {scale_on}, q_b {q_bias}: {err:e} (added {added:e})"
+        );
+        assert_eq!(cov, cov.transpose());
+    }
+}
+
+/// Between two propagations (286 Hz: two samples in three) the reported σ adds only the gyro
+/// noise to the last propagated covariance: within 0.1 % of the σ of the exact covariance
+/// (measured 0.09 % in the first 10 s, while the bias is still uncertain, 0.08 % after)
+/// (`covariance()`, propagated to the sample), and the covariance the filter carries after a
+/// correction tick is the exact one.
+#[test]
+fn reported_sigma_between_propagations_is_the_exact_one() {
+    let dt = 0.0035;
+    let mut sim = Sim::new(9, dt);
+    sim.bias = Vector3::new(0.3, -0.2, 0.1).map(f64::to_radians);
+    let settings = EkfSettings::default();
+    let (ft, fh) = floors(&settings);
+    let mut f = Ekf::<f64>::new(settings);
+    let (mut worst_start, mut worst): (f64, f64) = (0.0, 0.0);
+    let mut deferred = 0;
+    for k in 0..20_000 {
+        let t = k as f64 * dt;
+        let w = Vector3::new(
+            1.5 * (0.9 * t).sin(),
+            1.2 * (0.6 * t).cos(),
+            2.0 * (0.4 * t).sin(),
+        );
+        let e = f.update(&sim.step::<f64>(w, Vector3::zeros(), Vector3::zeros()));
+        let p = f.covariance();
+        if f.deferred.any {
+            deferred += 1;
+        } else {
+            assert_eq!(
+                p, f.cov,
+                "sample {k}: propagated, yet not the carried covariance"
+            );
+        }
+        let st = e.sigma_tilt_heading.unwrap();
+        let exact_t = (p[(0, 0)] + p[(1, 1)] + 2.0 * ft).sqrt();
+        let exact_h = (p[(2, 2)] + fh).sqrt();
+        let dev = (st.x / exact_t - 1.0)
+            .abs()
+            .max((st.y / exact_h - 1.0).abs());
+        if k < 3000 {
+            worst_start = worst_start.max(dev);
+        } else {
+            worst = worst.max(dev);
+        }
+    }
+    std::println!(
+        "{deferred} deferred samples, worst relative σ difference {worst_start:e} in the first \
+         10 s (the bias still uncertain), {worst:e} after"
+    );
+    assert!(deferred > 10_000, "{deferred}");
+    assert!(worst_start.max(worst) < 2e-3, "{worst_start} {worst}");
+}
