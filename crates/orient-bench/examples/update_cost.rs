@@ -4,7 +4,8 @@
 //!
 //! `cargo run --release -p orient-bench --example update_cost -- [TRIAL.csv] [REPS] [WHICH]`
 //!
-//! WHICH: `all` (default), `f64`, `f32`, `6d`, `nolag` or `smooth` (the offline smoother,
+//! WHICH: `all` (default), `f64`, `f32`, `6d`, `nolag`, `noscale` (`gyro_scale_init = 0`) or
+//! `smooth` (the offline smoother,
 //! f64, whole log per pass) — one variant alone, e.g. for
 //! `valgrind --tool=callgrind --toggle-collect='*update_cost::run*'`, whose instruction count
 //! divided by `REPS · samples` is the load-independent cost per update.
@@ -101,6 +102,16 @@ fn main() {
         println!(
             "ekf 9D f64 without the lag model: {:.0} ns/sample",
             1e9 * run(&s64, no_lag, reps)
+        );
+    }
+    if want("noscale") {
+        let no_scale = EkfSettings {
+            gyro_scale_init: 0.0,
+            ..st
+        };
+        println!(
+            "ekf 9D f64 without the scale estimate: {:.0} ns/sample",
+            1e9 * run(&s64, no_scale, reps)
         );
     }
 }

@@ -320,7 +320,7 @@ struct DeferredTransition<T: Real> {
     n: Matrix3<T>,
     q_theta: T,
     q_bias: T,
-    /// Whether any step is pending.
+    /// Whether any step is pending (without, the other fields are stale).
     any: bool,
 }
 
@@ -1050,17 +1050,27 @@ impl<T: Real> Ekf<T> {
                     n[(r, c)] *= omega[c];
                 }
             }
-            self.deferred.n += n;
             n
         } else {
             Matrix3::zeros()
         };
         let q_bias = self.p.bias_var_density * dt;
         let d = &mut self.deferred;
-        d.m += m;
-        d.q_theta += q_theta;
-        d.q_bias += q_bias;
-        d.any = true;
+        if d.any {
+            d.m += m;
+            d.n += n;
+            d.q_theta += q_theta;
+            d.q_bias += q_bias;
+        } else {
+            // (The first step of an interval: its values, without adding them to zeros.)
+            *d = DeferredTransition {
+                m,
+                n,
+                q_theta,
+                q_bias,
+                any: true,
+            };
+        }
         // The smoother's records hold each step's transition; a gap is judged on the
         // propagated covariance.
         if rec.is_some() || self.full_heading_gain || gap {
@@ -1609,7 +1619,7 @@ impl<T: Real> Ekf<T> {
                 &self.deferred,
                 scale_on,
             );
-            self.deferred = DeferredTransition::new();
+            self.deferred.any = false;
             self.cov_dirty = true;
         }
     }
@@ -2223,7 +2233,11 @@ impl<T: Real> Ekf<T> {
         let lin_body = acc - Vector3::new(rot[(2, 0)], rot[(2, 1)], rot[(2, 2)]) * gs;
         // (Between two propagations: plus the gyro noise since the last, see
         // `DeferredTransition`.)
-        let q = self.deferred.q_theta;
+        let q = if self.deferred.any {
+            self.deferred.q_theta
+        } else {
+            T::zero()
+        };
         let reported = reported_att_cov(
             &self.cov,
             self.p.floor_tilt_var + q,
