@@ -249,6 +249,11 @@ typedef struct {
   double heading_sigma_floor_deg;
   double settle_gain;
   double settle_s;
+  // A gyro scale-factor error known before the log (x, y, z, fractions): the rate is
+  // divided by `1 + s` from the first sample and the online estimate starts from it (for
+  // instance the estimate of the previous run, kept in flash; see
+  // `orient_ekf_f64_gyro_scale`). Zeros by default.
+  double gyro_scale_known[3];
 } OrientEkfSettings;
 
 // The estimate after an update, in the frame `frame`. `T` is `float` or `double`.

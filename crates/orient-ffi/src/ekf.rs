@@ -87,6 +87,11 @@ pub struct OrientEkfSettings {
     pub heading_sigma_floor_deg: f64,
     pub settle_gain: f64,
     pub settle_s: f64,
+    /// A gyro scale-factor error known before the log (x, y, z, fractions): the rate is
+    /// divided by `1 + s` from the first sample and the online estimate starts from it (for
+    /// instance the estimate of the previous run, kept in flash; see
+    /// `orient_ekf_f64_gyro_scale`). Zeros by default.
+    pub gyro_scale_known: [f64; 3],
 }
 
 /// Calls `$m!(field, …)` with every `f64` field of the settings except `mag_delay_s` (the one
@@ -156,6 +161,7 @@ impl From<&EkfSettings> for OrientEkfSettings {
                     acc_lag_model: s.acc_lag_model.into(),
                     acc_lpf_order: s.acc_lpf_order,
                     mag_delay_s: s.mag_delay_s,
+                    gyro_scale_known: s.gyro_scale_known,
                     $($f: s.$f,)*
                 }
             };
@@ -174,7 +180,7 @@ impl OrientEkfSettings {
         }
         macro_rules! build {
             ($($f:ident),*) => {{
-                if [$(self.$f),*].iter().any(|v| v.is_nan()) {
+                if [$(self.$f),*].iter().chain(&self.gyro_scale_known).any(|v| v.is_nan()) {
                     return Err(OrientStatus::ErrInvalidArgument);
                 }
                 EkfSettings {
@@ -183,6 +189,7 @@ impl OrientEkfSettings {
                     acc_lag_model: self.acc_lag_model != 0,
                     acc_lpf_order: self.acc_lpf_order,
                     mag_delay_s: self.mag_delay_s,
+                    gyro_scale_known: self.gyro_scale_known,
                     $($f: self.$f,)*
                 }
             }};

@@ -19,6 +19,13 @@
 //! and after it: a heading that the forward filter could only correct slowly after a magnetic
 //! disturbance, or a tilt that was wrong while the accelerometer was rejected, is corrected
 //! from the future samples.
+//!
+//! What the smoothed pass cannot estimate itself is learnt first from the whole log
+//! ([`EkfSettings::smoother_learns_from_log`]): a first pass of the causal filter
+//! ([`Ekf::new`]) estimates the magnetometer's delay and the gyro scale factors, and the pass
+//! that is smoothed runs with the values it ended on ([`Ekf::learnt_settings`]: the delay
+//! fixed, the rate divided by `1 + s`). On BROAD the scale took the smoothed mean from 1.70°
+//! to 1.64° (inclination 0.68° to 0.60°); the smartphones are unchanged (3.40°).
 
 use crate::ekf::{
     Ekf, EkfSettings, Mat6, StepRecord, exp_small, floors, reported_att_cov, sigma_rpy,
@@ -37,10 +44,12 @@ pub struct RtsSmoother<T: Real> {
     records: Vec<StepRecord<T>>,
     forward: Vec<Estimate<T>>,
     acc: Vec<Vector3<T>>,
-    /// With the magnetometer delay estimated online ([`EkfSettings::mag_delay_s`] NaN), the
-    /// samples and the velocity fixes (with the index of the sample they precede) are kept:
-    /// [`Self::finish`] runs the forward pass again with the delay the first pass ended on,
-    /// so that the whole log is smoothed with the delay learnt from the log itself.
+    /// When the smoother learns from the log ([`EkfSettings::smoother_learns_from_log`]: the
+    /// magnetometer delay, the gyro scale factors), the first pass is the causal filter and
+    /// the samples and the velocity fixes (with the index of the sample they precede) are
+    /// kept: [`Self::finish`] runs the forward pass again with what the first pass ended on
+    /// ([`Ekf::learnt_settings`]), so that the whole log is smoothed with the delay and the
+    /// scale learnt from the log itself.
     replay: Option<Replay<T>>,
     /// The pass that is smoothed was recorded by [`record_lean`] (for [`smooth`], or the
     /// second pass of [`Self::finish`]): `forward` holds the estimates only where the
@@ -59,15 +68,27 @@ struct Replay<T: Real> {
 impl<T: Real> RtsSmoother<T> {
     /// A smoother over an EKF with the given settings.
     pub fn new(settings: EkfSettings) -> Self {
+        if !settings.smoother_learns_from_log() {
+            return Self::recording(settings);
+        }
+        Self {
+            ekf: Ekf::new(settings),
+            replay: Some(Replay {
+                samples: Vec::new(),
+                aids: Vec::new(),
+            }),
+            ..Self::recording(settings)
+        }
+    }
+
+    /// A smoother whose first pass is the one smoothed (nothing learnt from the log first).
+    fn recording(settings: EkfSettings) -> Self {
         Self {
             ekf: Ekf::for_smoothing(settings),
             records: Vec::new(),
             forward: Vec::new(),
             acc: Vec::new(),
-            replay: settings.mag_delay_s.is_nan().then(|| Replay {
-                samples: Vec::new(),
-                aids: Vec::new(),
-            }),
+            replay: None,
             lean: false,
         }
     }
@@ -123,6 +144,13 @@ impl<T: Real> RtsSmoother<T> {
         self.ekf.mag_delay_s()
     }
 
+    /// The gyro scale-factor errors the first (causal) pass estimates so far: the pass that is
+    /// smoothed applies its final value. `None` when nothing is learnt first or the scale is
+    /// not estimated.
+    pub fn gyro_scale(&self) -> Option<Vector3<T>> {
+        (self.replay.is_some() && self.ekf.gyro_scale_estimated()).then(|| self.ekf.gyro_scale())
+    }
+
     /// The forward (causal) estimates so far of the pass that is smoothed (none while the
     /// first of two passes learns the magnetometer delay: [`Self::push`] returns them).
     pub fn forward(&self) -> &[Estimate<T>] {
@@ -133,9 +161,7 @@ impl<T: Real> RtsSmoother<T> {
     /// those of the forward pass.
     pub fn finish(mut self) -> Vec<Estimate<T>> {
         if let Some(Replay { samples, aids }) = self.replay.take() {
-            let mut settings = *self.ekf.settings();
-            settings.mag_delay_s = self.ekf.mag_delay_s().f64();
-            let mut again = Self::new(settings);
+            let mut again = Self::recording(self.ekf.learnt_settings());
             again.records.reserve(samples.len());
             again.forward.reserve(samples.len());
             again.acc.reserve(samples.len());
@@ -573,22 +599,19 @@ fn log_small<T: Real>(q: &UnitQuaternion<T>) -> Vector3<T> {
 /// the recorded pass again).
 pub fn smooth<T: Real>(settings: EkfSettings, samples: &[ImuSample<T>]) -> Vec<Estimate<T>> {
     let mut settings = settings;
-    if settings.mag_delay_s.is_nan() {
-        // [`RtsSmoother::finish`]'s replay: the first pass only updates the state, the
-        // recorded one has the delay it ended on.
-        let mut first = Ekf::<T>::for_smoothing(settings);
+    if settings.smoother_learns_from_log() {
+        // [`RtsSmoother::finish`]'s replay: the first (causal) pass only updates the state,
+        // the recorded one has the delay and the scale it ended on.
+        let mut first = Ekf::<T>::new(settings);
         for x in samples {
             first.update_state(x);
         }
-        settings = *first.settings();
-        settings.mag_delay_s = first.mag_delay_s().f64();
+        settings = first.learnt_settings();
     }
-    let mut s = RtsSmoother::new(settings);
-    if s.replay.is_none() {
-        s.records.reserve(samples.len());
-        s.forward.reserve(samples.len());
-        s.acc.reserve(samples.len());
-    }
+    let mut s = RtsSmoother::recording(settings);
+    s.records.reserve(samples.len());
+    s.forward.reserve(samples.len());
+    s.acc.reserve(samples.len());
     for x in samples {
         s.push_quiet(x);
     }
@@ -597,6 +620,7 @@ pub fn smooth<T: Real>(settings: EkfSettings, samples: &[ImuSample<T>]) -> Vec<E
 
 #[cfg(test)]
 mod tests {
+    extern crate std;
     use super::*;
     use crate::ekf::SymMat6;
     use crate::ekf::tests::{Rng, Sim, errors};
@@ -686,11 +710,14 @@ mod tests {
     #[test]
     fn segmented_equals_in_memory_bit_for_bit() {
         let (samples, aids) = segment_log();
-        // A fixed delay: one recorded pass in memory.
+        // A fixed delay and no scale estimate: nothing is learnt first, one recorded pass in
+        // memory.
         let fixed = EkfSettings {
             mag_delay_s: 0.01,
+            gyro_scale_init: 0.0,
             ..Default::default()
         };
+        assert!(!fixed.smoother_learns_from_log());
         let want = in_memory(fixed, &samples, &aids);
         for seg in [2, 7, 256, 1000, 2999, 3000, 10_000] {
             assert_eq!(
@@ -699,26 +726,38 @@ mod tests {
                 "segment {seg}"
             );
         }
-        // The delay learnt online: the segmented smoother gets the first pass's delay (and the
+        // The delay and the gyro scale learnt by a first, causal pass (the delay alone, the
+        // scale alone, both): the segmented smoother gets what that pass ended on (and the
         // velocity fixes of the in-memory smoother's first pass are replayed before the
         // samples they preceded).
-        let online = EkfSettings::default();
-        let want = in_memory(online, &samples, &aids);
-        let mut first = Ekf::<f64>::for_smoothing(online);
-        let mut next = aids.iter().peekable();
-        for (k, x) in samples.iter().enumerate() {
-            while let Some((_, t, v)) = next.next_if(|a| a.0 <= k) {
-                first.aid_velocity(*t, *v);
+        let scale_only = EkfSettings {
+            mag_delay_s: 0.01,
+            ..Default::default()
+        };
+        let delay_only = EkfSettings {
+            gyro_scale_init: 0.0,
+            ..Default::default()
+        };
+        for online in [EkfSettings::default(), scale_only, delay_only] {
+            assert!(online.smoother_learns_from_log());
+            let want = in_memory(online, &samples, &aids);
+            let mut first = Ekf::<f64>::new(online);
+            let mut next = aids.iter().peekable();
+            for (k, x) in samples.iter().enumerate() {
+                while let Some((_, t, v)) = next.next_if(|a| a.0 <= k) {
+                    first.aid_velocity(*t, *v);
+                }
+                first.update(x);
             }
-            first.update(x);
+            let learnt = first.learnt_settings();
+            assert!(learnt.mag_delay_s.is_finite());
+            let scale_learnt = learnt.gyro_scale_known.iter().any(|v| *v != 0.0);
+            assert_eq!(scale_learnt, online.gyro_scale_init > 0.0);
+            assert_eq!(segmented(learnt, &samples, &aids, 500), want);
+            assert!(segmented(learnt, &[], &aids[..0], 500).is_empty());
         }
-        let mut learnt = online;
-        learnt.mag_delay_s = first.mag_delay_s();
-        assert!(learnt.mag_delay_s.is_finite());
-        assert_eq!(segmented(learnt, &samples, &aids, 500), want);
-        assert!(segmented(learnt, &[], &aids[..0], 500).is_empty());
-        // `smooth` (whose delay-learning pass only updates the state) is `push` and `finish`.
-        for settings in [fixed, online] {
+        // `smooth` (whose learning pass only updates the state) is `push` and `finish`.
+        for settings in [fixed, scale_only, delay_only, EkfSettings::default()] {
             assert_eq!(
                 smooth(settings, &samples),
                 in_memory(settings, &samples, &[])
@@ -789,6 +828,69 @@ mod tests {
         let sf = forward[3000].sigma_rpy.unwrap();
         let ss = smoothed[3000].sigma_rpy.unwrap();
         assert!(ss.x <= sf.x * T::c(1.0001) && ss.z <= sf.z * T::c(1.0001));
+    }
+
+    /// The smoother applies the gyro scale its causal first pass learnt
+    /// ([`EkfSettings::gyro_scale_known`]): with scale errors of 0.8 / −0.5 / 0.4 % and
+    /// rotations that change direction, the smoothed attitude is better than the smoother's
+    /// without the scale, and the scale it used is the causal filter's final estimate
+    /// (measured: 0.74 / −0.40 / 0.39 %; heading 0.05° against 0.85°, inclination 0.05°
+    /// against 0.75°).
+    #[test]
+    fn smoother_uses_the_learnt_gyro_scale() {
+        let dt = 0.01;
+        let mut sim = Sim::new(5, dt);
+        sim.gyr_noise = 0.01f64.to_radians();
+        sim.acc_noise = 0.002;
+        sim.mag_noise = 0.2;
+        sim.scale = Vector3::new(0.008, -0.005, 0.004);
+        sim.bias = Vector3::new(0.2, -0.1, 0.15).map(f64::to_radians);
+        sim.q = UnitQuaternion::from_euler_angles(0.2, -0.1, 0.3);
+        let mut samples = Vec::new();
+        let mut truth = Vec::new();
+        for k in 0..30_000 {
+            let t = k as f64 * dt;
+            let w = Vector3::new(
+                1.5 * (0.9 * t).sin(),
+                1.2 * (0.6 * t + 1.0).cos(),
+                1.8 * (0.4 * t).sin(),
+            );
+            samples.push(sim.step::<f64>(w, Vector3::zeros(), Vector3::zeros()));
+            truth.push(sim.q);
+        }
+        let rms = |est: &[Estimate<f64>]| {
+            let (mut h, mut i) = (0.0, 0.0);
+            for (e, q) in est.iter().zip(&truth) {
+                let (eh, ei) = errors(&e.q, q);
+                h += eh * eh;
+                i += ei * ei;
+            }
+            let n = est.len() as f64;
+            ((h / n).sqrt().to_degrees(), (i / n).sqrt().to_degrees())
+        };
+        let offline = EkfSettings::offline_with_frame(EkfSettings::default().frame);
+        let without = EkfSettings {
+            gyro_scale_init: 0.0,
+            ..offline
+        };
+        let (h, i) = rms(&smooth(offline, &samples));
+        let (h0, i0) = rms(&smooth(without, &samples));
+        let mut first = Ekf::<f64>::new(offline);
+        for x in &samples {
+            first.update_state(x);
+        }
+        let known = first.learnt_settings().gyro_scale_known;
+        std::println!(
+            "smoothed with the learnt scale {:.3} / {:.3} / {:.3} %: heading {h:.3}°, \
+             inclination {i:.3}° (without: {h0:.3}°, {i0:.3}°)",
+            known[0] * 100.0,
+            known[1] * 100.0,
+            known[2] * 100.0
+        );
+        for k in 0..3 {
+            assert!((known[k] - sim.scale[k]).abs() < 1.5e-3, "{known:?}");
+        }
+        assert!(i < 0.5 * i0 && h < 0.5 * h0, "{h} {i} / {h0} {i0}");
     }
 
     #[test]

@@ -96,7 +96,9 @@ def test_fuse_variants(excerpt):
     assert six.mag_delay_s is None
     smooth = orient.fuse(g, a, m, t_s=t, smooth=True)
     assert smooth.quat.shape == (3000, 4)
-    assert smooth.gyro_scale is None
+    # The smoother reports the scale its first (causal) pass learnt and applied.
+    assert smooth.gyro_scale is not None and all(abs(s) < 0.02 for s in smooth.gyro_scale)
+    assert orient.fuse(g, a, m, t_s=t, smooth=True, settings={"gyro_scale_init": 0.0}).gyro_scale is None
     assert orient.fuse(g, a, m, t_s=t, settings={"gyro_scale_init": 0.0}).gyro_scale is None
     rate = orient.fuse(g, a, m, rate_hz=285.7)
     np.testing.assert_allclose(rate.t_s[1], 1 / 285.7)

@@ -131,8 +131,8 @@ pub struct FuseReport {
     /// fixed by the `mag_delay_s` setting or the magnetometer was not used).
     pub mag_delay_s: Option<f64>,
     /// The gyro scale-factor errors the causal EKF estimated online (x, y, z, fractions; the
-    /// gyro reads `(1 + s)·ω`). `None` for the smoother and other filters, or when
-    /// `gyro_scale_init` is 0.
+    /// gyro reads `(1 + s)·ω`); for the smoother, those its first (causal) pass learnt and the
+    /// smoothed pass applied. `None` for other filters, or when `gyro_scale_init` is 0.
     pub gyro_scale: Option<[f64; 3]>,
     /// Warnings about implausible units (`warning: …`, one line each).
     pub unit_warnings: Vec<String>,
@@ -266,6 +266,8 @@ impl Fuser {
                 let s = ekf.gyro_scale();
                 Some([s.x, s.y, s.z])
             }
+            Engine::Smoother(s, _, _) => s.gyro_scale().map(|s| [s.x, s.y, s.z]),
+            Engine::DiskSmoother(d) => d.gyro_scale(),
             _ => None,
         };
         let delay_s = match engine {

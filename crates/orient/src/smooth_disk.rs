@@ -108,6 +108,15 @@ impl DiskSmoother {
         self.store(x, r, m)
     }
 
+    /// The gyro scale-factor errors the first pass estimates now (`None` without the
+    /// estimate).
+    pub(crate) fn gyro_scale(&self) -> Option<[f64; 3]> {
+        self.ekf.gyro_scale_estimated().then(|| {
+            let s = self.ekf.gyro_scale();
+            [s.x, s.y, s.z]
+        })
+    }
+
     /// The magnetometer delay the first pass uses now, s.
     pub(crate) fn mag_delay_s(&self) -> f64 {
         self.ekf.mag_delay_s()
@@ -127,9 +136,8 @@ impl DiskSmoother {
             n,
             aids,
         } = self;
-        let mut settings: EkfSettings = *ekf.settings();
+        let settings: EkfSettings = ekf.learnt_settings();
         let frame = settings.frame;
-        settings.mag_delay_s = ekf.mag_delay_s();
         let file = samples
             .into_inner()
             .map_err(|e| e.into_error())

@@ -165,11 +165,16 @@ pub fn run(a: Args) -> Result<()> {
     }
     if let Some([x, y, z]) = report.gyro_scale {
         say!(
-            "gyro scale-factor error: {:+.2} / {:+.2} / {:+.2} % (x / y / z, estimated online; \
+            "gyro scale-factor error: {:+.2} / {:+.2} / {:+.2} % (x / y / z, estimated online{}; \
              `--set gyro_scale_init=0` turns the estimate off)",
             x * 100.0,
             y * 100.0,
-            z * 100.0
+            z * 100.0,
+            if a.smooth {
+                ", applied by the smoother"
+            } else {
+                ""
+            }
         );
     }
     say!(

@@ -74,6 +74,18 @@ fn settings_round_trip_and_validation() {
         )
     );
     assert!(c.mag_delay_s.is_nan(), "NaN: estimated online");
+    let known = OrientEkfSettings {
+        gyro_scale_known: [0.01, -0.02, 0.0],
+        ..c
+    };
+    assert_eq!(
+        known.to_settings().unwrap().gyro_scale_known,
+        [0.01, -0.02, 0.0]
+    );
+    assert_eq!(
+        OrientEkfSettings::from(&known.to_settings().unwrap()).gyro_scale_known,
+        known.gyro_scale_known
+    );
     let mut out = std::mem::MaybeUninit::uninit();
     assert_eq!(
         unsafe { orient_ekf_settings_default(7, out.as_mut_ptr()) },
@@ -94,6 +106,10 @@ fn settings_round_trip_and_validation() {
         },
         OrientEkfSettings {
             gyro_noise_dps_rt_hz: f64::NAN,
+            ..c
+        },
+        OrientEkfSettings {
+            gyro_scale_known: [0.0, f64::NAN, 0.0],
             ..c
         },
     ] {
@@ -171,11 +187,18 @@ fn same_as_rust<T: orient_core::Real>(
     gyro_scale: unsafe extern "C" fn(*const c_void, *mut f64) -> S,
     size: usize,
 ) {
-    let s = default_settings(ORIENT_FRAME_NED);
+    // With a known gyro scale to start from (a previous run's estimate), as firmware would.
+    let s = OrientEkfSettings {
+        gyro_scale_known: [0.002, -0.001, 0.003],
+        ..default_settings(ORIENT_FRAME_NED)
+    };
     let mut mem = buffer(size);
     let m = mem.as_mut_ptr().cast::<c_void>();
     assert_eq!(unsafe { init(m, size, &s) }, S::Ok);
-    let mut rust = Ekf::<T>::new(EkfSettings::default());
+    let mut rust = Ekf::<T>::new(EkfSettings {
+        gyro_scale_known: [0.002, -0.001, 0.003],
+        ..EkfSettings::default()
+    });
     let ned_to_enu = orient_core::frame::EarthFrame::Enu;
     for x in bundled_log() {
         let xt = ImuSample {

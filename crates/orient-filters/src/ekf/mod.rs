@@ -733,6 +733,20 @@ impl<T: Real> Ekf<T> {
         self.scale
     }
 
+    /// The settings with what this filter learnt from the log so far: the magnetometer delay it
+    /// uses now (fixed, [`EkfSettings::mag_delay_s`]) and its gyro scale estimate, when it
+    /// estimates one ([`EkfSettings::gyro_scale_known`]). The smoother's pass that is smoothed
+    /// runs with them.
+    pub fn learnt_settings(&self) -> EkfSettings {
+        let mut s = self.settings;
+        s.mag_delay_s = self.mag_delay_s().f64();
+        if self.gyro_scale_estimated() {
+            let g = self.gyro_scale();
+            s.gyro_scale_known = [g.x.f64(), g.y.f64(), g.z.f64()];
+        }
+        s
+    }
+
     /// Whether this filter estimates the gyro scale factors (see
     /// [`EkfSettings::gyro_scale_init`]; never in the smoother's forward pass, nor without the
     /// low-pass lag model).
@@ -1027,11 +1041,9 @@ impl<T: Real> Ekf<T> {
             }
         }
         let scale_on = self.scale_on();
-        let omega = if scale_on {
-            (gyr - self.bias).component_mul(&self.scale_inv)
-        } else {
-            gyr - self.bias
-        };
+        // (The scale estimate, or the known scale of EkfSettings::gyro_scale_known: 1 / (1 + s)
+        // is exactly 1 without either.)
+        let omega = (gyr - self.bias).component_mul(&self.scale_inv);
         self.last_omega = omega;
         let m = self.rot * dt;
         let mut q_theta = (self.p.gyro_var_density + self.p.scale_var * omega.norm_squared()) * dt;
@@ -1410,8 +1422,15 @@ impl<T: Real> Ekf<T> {
         self.cov = Mat6::zeros();
         self.deferred = DeferredTransition::new();
         self.cov_dirty = true;
-        self.scale = Vector3::zeros();
-        self.scale_inv = Vector3::repeat(T::one());
+        let lim = MAX_SCALE_ERROR;
+        self.scale = Vector3::from(self.settings.gyro_scale_known).map(|v| {
+            T::c(if v.is_finite() {
+                v.clamp(-lim, lim)
+            } else {
+                0.0
+            })
+        });
+        self.scale_inv = self.scale.map(|v| T::one() / (T::one() + v));
         self.cov_xs = SMatrix::zeros();
         self.cov_ss = Matrix3::identity() * self.p.scale_init_var;
         self.start_motion_var = self.start_tilt_var(s) - self.p.init_tilt_var;

@@ -40,7 +40,7 @@ pub struct EkfSettings {
     /// 1-σ of the gyro's per-axis scale-factor error at start, a fraction (the gyro reads
     /// `(1 + s)·ω`); the causal filter then estimates `s` online (see the module documentation).
     /// At most 0.1 (larger values are taken as 0.1, the bound of the estimate).
-    /// 0 switches the estimate off (2053 instead of 2859 instructions per update on BROAD trial
+    /// 0 switches the estimate off (1645 instead of 2032 instructions per update on BROAD trial
     /// 06). Default 0.003, the residual the rate-proportional
     /// noise [`Self::gyro_scale_noise_rt_s`] already assumes. Held out
     /// (`crates/orient-bench/results/logo_scale.md`): every held-out folder, motion and phone
@@ -49,6 +49,13 @@ pub struct EkfSettings {
     /// reads about 0.2–0.6 % off per axis; on the smartphones the estimate moves the mean by
     /// less than 0.01°.
     pub gyro_scale_init: f64,
+    /// A gyro scale-factor error known before the log (x, y, z, fractions; the gyro reads
+    /// `(1 + s)·ω`): the filter divides the rate by `1 + s` from the first sample, and the
+    /// causal filter's estimate starts from it. The smoother sets it to what its first, causal
+    /// pass learnt over the whole log ([`Self::smoother_learns_from_log`]), since its own
+    /// forward pass does not estimate the scale. Clamped to ±[`Self::GYRO_SCALE_INIT_MAX`].
+    /// Default zero.
+    pub gyro_scale_known: [f64; 3],
     /// Rotation rate at which the accelerometer's gain on the bias is halved, °/s. The bias
     /// gain is faded out with `1 / (1 + (|ω|/rate)²)` (the covariance update uses the Joseph
     /// form, valid for this non-optimal gain). Default ∞ (no fade, the optimal gain). Without
@@ -248,6 +255,7 @@ impl Default for EkfSettings {
             gyro_bias_rw_dps_rt_s: 0.002,
             gyro_scale_noise_rt_s: 3e-3,
             gyro_scale_init: 0.003,
+            gyro_scale_known: [0.0; 3],
             bias_motion_rate_dps: f64::INFINITY,
             gyro_bias_init_dps: 0.25,
             gyro_range_dps: 2000.0,
@@ -334,7 +342,9 @@ impl EkfSettings {
     /// smoother's Bayesian forward pass ([`super::Ekf::for_smoothing`]): 0.0075 / 0.015 / 0.03 /
     /// 0.06 / 0.12 give 1.66 / 1.68 / 1.70 / 1.75 / 1.83 and 3.54 / 3.46 / 3.50 / 3.74 / 4.00;
     /// 0.015 makes the worst smartphone trials worse (2.09× offline VQF, a heading consistency of
-    /// 71 %). Default 0.03.
+    /// 71 %). Default 0.03. Rechecked with the smoother applying the learnt gyro scale (results
+    /// page, session 10): still in the middle of the good range, 0.015 again worse on the worst
+    /// trial.
     pub const OFFLINE_GYRO_BIAS_RW_DPS_RT_S: f64 = 0.03;
 
     /// Magnetometer heading noise density of [`Self::offline_with_frame`], °/√Hz.
@@ -348,12 +358,23 @@ impl EkfSettings {
     /// and motion chooses 0.2–1.6 from the rest, 0.4 or 0.8 in 15 of 17 cases
     /// (`scripts/logo.py --smooth`). Rechecked with the smoother's Bayesian forward pass
     /// ([`super::Ekf::for_smoothing`]): 0.15 / 0.3 / 0.6 / 1.2 / 2.4 give 1.87 / 1.77 / 1.70 /
-    /// 1.65 / 1.65 and 3.69 / 3.56 / 3.50 / 3.60 / 3.91. Default 0.6, between the two.
+    /// 1.65 / 1.65 and 3.69 / 3.56 / 3.50 / 3.60 / 3.91. Default 0.6, between the two (so again
+    /// with the learnt gyro scale, session 10: 0.3 / 0.6 / 1.2 give 1.72 / 1.64 / 1.58 and
+    /// 3.44 / 3.40 / 3.52).
     pub const OFFLINE_MAG_CONSISTENCY_GAIN: f64 = 0.6;
 
     /// The largest [`Self::gyro_scale_init`] the filter uses (and the bound of its scale
     /// estimate): a MEMS gyro's scale error is a few percent at most.
     pub const GYRO_SCALE_INIT_MAX: f64 = 0.1;
+
+    /// Whether the smoother runs a first, causal pass over the log to learn from it what its
+    /// own forward pass cannot: the magnetometer's delay (when [`Self::mag_delay_s`] is NaN)
+    /// and the gyro scale factors (when the causal filter estimates them, see
+    /// [`Self::gyro_scale_init`]). The pass that is smoothed then uses what the first ended on
+    /// ([`super::Ekf::learnt_settings`]).
+    pub fn smoother_learns_from_log(&self) -> bool {
+        self.mag_delay_s.is_nan() || (self.gyro_scale_init > 0.0 && self.acc_lag_model)
+    }
 
     /// The default settings without magnetometer (6D).
     pub fn without_mag(mut self) -> Self {

@@ -160,8 +160,9 @@ class FuseResult:
     mag_delay_s : the magnetometer delay the EKF estimated online, s (None when fixed by the
         ``mag_delay_s`` setting, or without magnetometer).
     gyro_scale : the gyro's scale-factor errors (x, y, z, fractions: the gyro reads
-        ``(1 + s)·ω``) the causal EKF estimated online (None for the smoother, other filters,
-        or ``gyro_scale_init`` 0).
+        ``(1 + s)·ω``) the causal EKF estimated online; for the smoother, those its first
+        (causal) pass learnt and the smoothed pass applied (None for other filters, or
+        ``gyro_scale_init`` 0).
     warnings : warnings about the input (implausible units, time gaps).
     """
 
