@@ -623,7 +623,7 @@ mod tests {
     extern crate std;
     use super::*;
     use crate::ekf::SymMat6;
-    use crate::ekf::tests::{Rng, Sim, errors};
+    use crate::ekf::tests::{Rng, Sim, errors, scale_log};
 
     impl<T: Real> SampleSource<T> for &[ImuSample<T>] {
         type Error = ();
@@ -838,26 +838,8 @@ mod tests {
     /// against 0.75°).
     #[test]
     fn smoother_uses_the_learnt_gyro_scale() {
-        let dt = 0.01;
-        let mut sim = Sim::new(5, dt);
-        sim.gyr_noise = 0.01f64.to_radians();
-        sim.acc_noise = 0.002;
-        sim.mag_noise = 0.2;
-        sim.scale = Vector3::new(0.008, -0.005, 0.004);
-        sim.bias = Vector3::new(0.2, -0.1, 0.15).map(f64::to_radians);
-        sim.q = UnitQuaternion::from_euler_angles(0.2, -0.1, 0.3);
-        let mut samples = Vec::new();
-        let mut truth = Vec::new();
-        for k in 0..30_000 {
-            let t = k as f64 * dt;
-            let w = Vector3::new(
-                1.5 * (0.9 * t).sin(),
-                1.2 * (0.6 * t + 1.0).cos(),
-                1.8 * (0.4 * t).sin(),
-            );
-            samples.push(sim.step::<f64>(w, Vector3::zeros(), Vector3::zeros()));
-            truth.push(sim.q);
-        }
+        let scale = Vector3::new(0.008, -0.005, 0.004);
+        let (samples, truth) = scale_log::<f64>(scale);
         let rms = |est: &[Estimate<f64>]| {
             let (mut h, mut i) = (0.0, 0.0);
             for (e, q) in est.iter().zip(&truth) {
@@ -888,7 +870,7 @@ mod tests {
             known[2] * 100.0
         );
         for k in 0..3 {
-            assert!((known[k] - sim.scale[k]).abs() < 1.5e-3, "{known:?}");
+            assert!((known[k] - scale[k]).abs() < 1.5e-3, "{known:?}");
         }
         assert!(i < 0.5 * i0 && h < 0.5 * h0, "{h} {i} / {h0} {i0}");
     }

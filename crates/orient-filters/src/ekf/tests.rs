@@ -4,6 +4,7 @@ extern crate std;
 
 use super::*;
 use orient_core::attitude::angle_between;
+use std::vec::Vec;
 
 /// Deterministic normal random numbers (xorshift64* and Box–Muller), so tests are repeatable.
 pub(crate) struct Rng(u64);
@@ -702,10 +703,11 @@ fn lag_model_learns_the_bias_in_rotation() {
     assert!(inc_lag <= inc_old, "{inc_lag} {inc_old}");
 }
 
-/// A gyro with scale-factor errors of +0.8 / −0.5 / +0.4 % and a bias, turning back and forth
-/// about all three axes (up to ≈ 100 °/s) for five minutes, 9D. Returns the scale estimate at
-/// the end and the inclination and heading RMS (°) over the last 100 s.
-fn scale_in_rotation<T: Real>(scale_init: f64, truth: Vector3<f64>) -> (Vector3<f64>, f64, f64) {
+/// Five minutes at 100 Hz of a gyro with scale-factor errors `truth` and a bias, turning back
+/// and forth about all three axes (up to ≈ 100 °/s), 9D: the samples and the true attitudes.
+pub(crate) fn scale_log<T: Real>(
+    truth: Vector3<f64>,
+) -> (Vec<ImuSample<T>>, Vec<UnitQuaternion<f64>>) {
     let dt = 0.01;
     let mut sim = Sim::new(5, dt);
     sim.gyr_noise = 0.01f64.to_radians();
@@ -714,12 +716,7 @@ fn scale_in_rotation<T: Real>(scale_init: f64, truth: Vector3<f64>) -> (Vector3<
     sim.scale = truth;
     sim.bias = Vector3::new(0.2, -0.1, 0.15).map(f64::to_radians);
     sim.q = UnitQuaternion::from_euler_angles(0.2, -0.1, 0.3);
-    let settings = EkfSettings {
-        gyro_scale_init: scale_init,
-        ..EkfSettings::default()
-    };
-    let mut f = Ekf::<T>::new(settings);
-    let (mut si, mut sh, mut n) = (0.0, 0.0, 0);
+    let (mut samples, mut q) = (Vec::new(), Vec::new());
     for k in 0..30_000 {
         let t = k as f64 * dt;
         let w = Vector3::new(
@@ -727,9 +724,26 @@ fn scale_in_rotation<T: Real>(scale_init: f64, truth: Vector3<f64>) -> (Vector3<
             1.2 * (0.6 * t + 1.0).cos(),
             1.8 * (0.4 * t).sin(),
         );
-        let e = f.update(&sim.step::<T>(w, Vector3::zeros(), Vector3::zeros()));
+        samples.push(sim.step::<T>(w, Vector3::zeros(), Vector3::zeros()));
+        q.push(sim.q);
+    }
+    (samples, q)
+}
+
+/// [`scale_log`] with scale errors `truth` through the causal filter. Returns the scale
+/// estimate at the end and the inclination and heading RMS (°) over the last 100 s.
+fn scale_in_rotation<T: Real>(scale_init: f64, truth: Vector3<f64>) -> (Vector3<f64>, f64, f64) {
+    let (samples, q) = scale_log::<T>(truth);
+    let settings = EkfSettings {
+        gyro_scale_init: scale_init,
+        ..EkfSettings::default()
+    };
+    let mut f = Ekf::<T>::new(settings);
+    let (mut si, mut sh, mut n) = (0.0, 0.0, 0);
+    for (k, (x, qt)) in samples.iter().zip(&q).enumerate() {
+        let e = f.update(x);
         if k >= 20_000 {
-            let (h, i) = errors(&to64(&e.q), &sim.q);
+            let (h, i) = errors(&to64(&e.q), qt);
             sh += h * h;
             si += i * i;
             n += 1;
