@@ -43,9 +43,9 @@ fn fuse_csv_on_the_bundled_excerpt_is_unchanged() {
             // Session 6: the smoother's forward pass has the Bayesian heading update.
             // Session 9: its tilt corrections at most every 10 ms.
             // Session 10: rest updates on 100-ms means (3.235 → 3.228 total); the first
-            // pass causal, its delay and gyro scale applied (3.228 → 3.210).
-            6_739_946,
-            0x25ae_8257_6dfe_909d,
+            // pass causal, its delay and (weighted) gyro scale applied (3.228 → 3.217).
+            6_738_498,
+            0xf2b5_adbc_8643_764a,
         ),
         (&["--filter", "madgwick"], 4_814_669, 0x91cf_5b68_85e1_e29e),
     ];

@@ -24,8 +24,9 @@
 //! ([`EkfSettings::smoother_learns_from_log`]): a first pass of the causal filter
 //! ([`Ekf::new`]) estimates the magnetometer's delay and the gyro scale factors, and the pass
 //! that is smoothed runs with the values it ended on ([`Ekf::learnt_settings`]: the delay
-//! fixed, the rate divided by `1 + s`). On BROAD the scale took the smoothed mean from 1.70°
-//! to 1.64° (inclination 0.68° to 0.60°); the smartphones are unchanged (3.40°).
+//! fixed, the rate divided by `1 + s`, each axis weighted by what the log determined of it).
+//! On BROAD the scale took the smoothed mean from 1.70° to 1.66° (inclination 0.68° to
+//! 0.63°); the smartphones went from 3.399° to 3.393°.
 
 use crate::ekf::{
     Ekf, EkfSettings, Mat6, StepRecord, exp_small, floors, reported_att_cov, sigma_rpy,
@@ -833,9 +834,10 @@ mod tests {
     /// The smoother applies the gyro scale its causal first pass learnt
     /// ([`EkfSettings::gyro_scale_known`]): with scale errors of 0.8 / −0.5 / 0.4 % and
     /// rotations that change direction, the smoothed attitude is better than the smoother's
-    /// without the scale, and the scale it used is the causal filter's final estimate
-    /// (measured: 0.74 / −0.40 / 0.39 %; heading 0.05° against 0.85°, inclination 0.05°
-    /// against 0.75°).
+    /// without the scale. The scale it applies is the causal filter's final estimate (0.74 /
+    /// −0.40 / 0.39 %), each axis weighted by what the log determined of it
+    /// ([`Ekf::learnt_settings`]): measured 0.69 / −0.35 / 0.36 %, heading 0.08° against 0.85°
+    /// without the scale, inclination 0.08° against 0.75°.
     #[test]
     fn smoother_uses_the_learnt_gyro_scale() {
         let scale = Vector3::new(0.008, -0.005, 0.004);
@@ -870,7 +872,8 @@ mod tests {
             known[2] * 100.0
         );
         for k in 0..3 {
-            assert!((known[k] - scale[k]).abs() < 1.5e-3, "{known:?}");
+            let r = known[k] / scale[k];
+            assert!((0.6..1.1).contains(&r), "{known:?}");
         }
         assert!(i < 0.5 * i0 && h < 0.5 * h0, "{h} {i} / {h0} {i0}");
     }

@@ -149,7 +149,7 @@ pub fn run(a: Args) -> Result<()> {
         "\nOne excerpt of one trial: single trials vary a lot, and on this slow rotation several \
          simple filters do well.\nMean over whole benchmarks (RMSE ° total, one parameter set; \
          crates/orient-bench/results):\n  \
-         BROAD, 14 trials:        ekf 1.84, ekf smoothed 1.64, VQF 2.76, offline VQF 2.41, \
+         BROAD, 14 trials:        ekf 1.84, ekf smoothed 1.66, VQF 2.76, offline VQF 2.41, \
          madgwick 5.34, mahony 7.71\n  \
          smartphones, 41 trials:  ekf 4.94, ekf smoothed 3.40, VQF 6.94, offline VQF 4.85"
     );

@@ -737,12 +737,22 @@ impl<T: Real> Ekf<T> {
     /// uses now (fixed, [`EkfSettings::mag_delay_s`]) and its gyro scale estimate, when it
     /// estimates one ([`EkfSettings::gyro_scale_known`]). The smoother's pass that is smoothed
     /// runs with them.
+    ///
+    /// That pass takes the scale as exact, so each axis's estimate is applied in proportion to
+    /// what the log determined of it: the fraction of the prior variance the data removed,
+    /// `1 − P_ss / σ₀²`. On the smartphones the posterior σ stays at 0.28–0.29 % of the prior
+    /// 0.3 % while the estimates wander up to 0.45 % (what moves them is not the scale, and the
+    /// full estimate made the worst smoothed trial 6 % worse); on BROAD σ falls to 0.15–0.23 %.
+    /// Smoothed means (BROAD / smartphones): without the scale 1.701 / 3.399, with the full
+    /// estimate 1.641 / 3.398 (worst trial 1.88× offline VQF), weighted 1.659 / 3.393 (1.79×).
     pub fn learnt_settings(&self) -> EkfSettings {
         let mut s = self.settings;
         s.mag_delay_s = self.mag_delay_s().f64();
         if self.gyro_scale_estimated() {
             let g = self.gyro_scale();
-            s.gyro_scale_known = [g.x.f64(), g.y.f64(), g.z.f64()];
+            let prior = self.p.scale_init_var.f64();
+            let w = |k: usize| (1.0 - self.cov_ss[(k, k)].f64() / prior).clamp(0.0, 1.0);
+            s.gyro_scale_known = [g.x.f64() * w(0), g.y.f64() * w(1), g.z.f64() * w(2)];
         }
         s
     }

@@ -52,8 +52,9 @@ pub struct EkfSettings {
     /// A gyro scale-factor error known before the log (x, y, z, fractions; the gyro reads
     /// `(1 + s)·ω`): the filter divides the rate by `1 + s` from the first sample, and the
     /// causal filter's estimate starts from it. The smoother sets it to what its first, causal
-    /// pass learnt over the whole log ([`Self::smoother_learns_from_log`]), since its own
-    /// forward pass does not estimate the scale. Clamped to ±[`Self::GYRO_SCALE_INIT_MAX`].
+    /// pass learnt over the whole log ([`Self::smoother_learns_from_log`],
+    /// [`super::Ekf::learnt_settings`]), since its own forward pass does not estimate the
+    /// scale. Clamped to ±[`Self::GYRO_SCALE_INIT_MAX`].
     /// Default zero.
     pub gyro_scale_known: [f64; 3],
     /// Rotation rate at which the accelerometer's gain on the bias is halved, °/s. The bias
