@@ -145,11 +145,12 @@ impl<T: Real> RtsSmoother<T> {
         self.ekf.mag_delay_s()
     }
 
-    /// The gyro scale-factor errors the first (causal) pass estimates so far: the pass that is
-    /// smoothed applies its final value. `None` when nothing is learnt first or the scale is
-    /// not estimated.
+    /// The gyro scale-factor errors the pass that is smoothed applies, from the first (causal)
+    /// pass so far ([`Ekf::learnt_settings`]: its estimate, each axis weighted by what the log
+    /// determined of it). `None` when nothing is learnt first or the scale is not estimated.
     pub fn gyro_scale(&self) -> Option<Vector3<T>> {
-        (self.replay.is_some() && self.ekf.gyro_scale_estimated()).then(|| self.ekf.gyro_scale())
+        (self.replay.is_some() && self.ekf.gyro_scale_estimated())
+            .then(|| Vector3::from(self.ekf.learnt_settings().gyro_scale_known).map(T::c))
     }
 
     /// The forward (causal) estimates so far of the pass that is smoothed (none while the

@@ -108,13 +108,12 @@ impl DiskSmoother {
         self.store(x, r, m)
     }
 
-    /// The gyro scale-factor errors the first pass estimates now (`None` without the
-    /// estimate).
+    /// The gyro scale-factor errors the smoothed pass applies (the first pass's estimate,
+    /// weighted, see `Ekf::learnt_settings`; `None` without the estimate).
     pub(crate) fn gyro_scale(&self) -> Option<[f64; 3]> {
-        self.ekf.gyro_scale_estimated().then(|| {
-            let s = self.ekf.gyro_scale();
-            [s.x, s.y, s.z]
-        })
+        self.ekf
+            .gyro_scale_estimated()
+            .then(|| self.ekf.learnt_settings().gyro_scale_known)
     }
 
     /// The magnetometer delay the first pass uses now, s.
