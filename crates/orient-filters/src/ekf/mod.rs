@@ -1209,8 +1209,10 @@ impl<T: Real> Ekf<T> {
         }
 
         // ---- rest: the gyro measures the bias -------------------------------------------
-        if !gyr_sat && !gap && acc_ok {
-            let at_rest = self.rest.update(
+        let at_rest = !gyr_sat
+            && !gap
+            && acc_ok
+            && self.rest.update(
                 &s.gyr,
                 &self.bias,
                 &s.acc,
@@ -1220,23 +1222,19 @@ impl<T: Real> Ekf<T> {
                 self.p.rest_acc_th,
                 self.p.rest_min,
             );
-            if at_rest {
-                flags.rest = true;
-                // The mean reading of each REST_PERIOD_S interval measures the bias (white gyro
-                // noise: the same information as every sample).
-                self.rest_gyr_sum += s.gyr * dt_r;
-                self.rest_dt += dt_r;
-                if tick && self.rest_dt + half >= T::c(REST_PERIOD_S) {
-                    let mean = self.rest_gyr_sum / self.rest_dt;
-                    let r = self.p.rest_var_density / self.rest_dt;
-                    self.rest_gyr_sum = Vector3::zeros();
-                    self.rest_dt = T::zero();
-                    self.propagate_deferred();
-                    self.update_bias_at_rest(&(mean - self.bias), r);
-                }
-            } else {
+        if at_rest {
+            flags.rest = true;
+            // The mean reading of each REST_PERIOD_S interval measures the bias (white gyro
+            // noise: the same information as every sample).
+            self.rest_gyr_sum += s.gyr * dt_r;
+            self.rest_dt += dt_r;
+            if tick && self.rest_dt + half >= T::c(REST_PERIOD_S) {
+                let mean = self.rest_gyr_sum / self.rest_dt;
+                let r = self.p.rest_var_density / self.rest_dt;
                 self.rest_gyr_sum = Vector3::zeros();
                 self.rest_dt = T::zero();
+                self.propagate_deferred();
+                self.update_bias_at_rest(&(mean - self.bias), r);
             }
         } else {
             self.rest_gyr_sum = Vector3::zeros();
@@ -1433,14 +1431,13 @@ impl<T: Real> Ekf<T> {
         self.deferred = DeferredTransition::new();
         self.cov_dirty = true;
         let lim = MAX_SCALE_ERROR;
-        self.scale = Vector3::from(self.settings.gyro_scale_known).map(|v| {
+        self.set_scale(Vector3::from(self.settings.gyro_scale_known).map(|v| {
             T::c(if v.is_finite() {
                 v.clamp(-lim, lim)
             } else {
                 0.0
             })
-        });
-        self.scale_inv = self.scale.map(|v| T::one() / (T::one() + v));
+        }));
         self.cov_xs = SMatrix::zeros();
         self.cov_ss = Matrix3::identity() * self.p.scale_init_var;
         self.start_motion_var = self.start_tilt_var(s) - self.p.init_tilt_var;
@@ -1637,6 +1634,12 @@ impl<T: Real> Ekf<T> {
         self.p.scale_init_var > T::zero() && !self.full_heading_gain && self.settings.acc_lag_model
     }
 
+    /// Sets the gyro scale estimate and the reciprocal the propagation divides by.
+    fn set_scale(&mut self, scale: Vector3<T>) {
+        self.scale = scale;
+        self.scale_inv = scale.map(|v| T::one() / (T::one() + v));
+    }
+
     /// Propagates the covariance over the pending transitions (see [`DeferredTransition`]).
     fn propagate_deferred(&mut self) {
         if self.deferred.any {
@@ -1760,8 +1763,7 @@ impl<T: Real> Ekf<T> {
             // A MEMS gyro's scale error is a few percent at most: beyond ±10 % the estimate
             // is held (it would be a model failure, not a scale).
             let lim = T::c(MAX_SCALE_ERROR);
-            self.scale = (self.scale + ds).map(|v| v.max(-lim).min(lim));
-            self.scale_inv = self.scale.map(|v| T::one() / (T::one() + v));
+            self.set_scale((self.scale + ds).map(|v| v.max(-lim).min(lim)));
         }
         let dx = core::mem::replace(&mut self.pending, Vec6::zeros());
         if dx.iter().all(|x| x.is_zero()) {
