@@ -369,6 +369,19 @@ fn all_finite<T: Real>(v: &[T]) -> bool {
     acc[0] + acc[1] == T::zero()
 }
 
+/// `x.min(bound)` for a bound that is never NaN, as one comparison (a NaN `x` gives the
+/// bound, as `min` does; `min` of two run-time values also handles a NaN bound).
+#[inline(always)]
+fn at_most<T: Real>(x: T, bound: T) -> T {
+    if x < bound { x } else { bound }
+}
+
+/// `x.max(bound)` for a bound that is never NaN (see [`at_most`]).
+#[inline(always)]
+fn at_least<T: Real>(x: T, bound: T) -> T {
+    if x > bound { x } else { bound }
+}
+
 /// Wraps an angle into `(-π, π]`.
 fn wrap_pi<T: Real>(a: T) -> T {
     let pi = T::pi();
@@ -638,6 +651,12 @@ pub struct Ekf<T: Real> {
     /// measurements of one sample are processed sequentially with the same linearisation
     /// point, each residual corrected by `H · pending`: the same as one stacked update).
     pending: Vec6<T>,
+    /// Whether an update of this step added to `pending` or `pending_s` (otherwise `flush`
+    /// has nothing to apply).
+    pending_any: bool,
+    /// Whether the attitude changed after `rot` was computed from it (a correction applied,
+    /// the heading aligned): the step's end recomputes `rot` only then.
+    rot_stale: bool,
     t_prev: f64,
     t_last_mag: f64,
     last_mag: Option<Vector3<T>>,
@@ -708,6 +727,8 @@ impl<T: Real> Ekf<T> {
             cov_ss: Matrix3::zeros(),
             pending_s: Vector3::zeros(),
             pending: Vec6::zeros(),
+            pending_any: false,
+            rot_stale: false,
             t_prev: 0.0,
             t_last_mag: 0.0,
             last_mag: None,
@@ -964,7 +985,8 @@ impl<T: Real> Ekf<T> {
     fn step(&mut self, s: &ImuSample<T>, mut rec: Option<&mut StepRecord<T>>) -> FilterFlags {
         let mut flags = FilterFlags::default();
         let fin = |v: &Vector3<T>| all_finite(v.as_slice());
-        if !(s.t_s.is_finite() && fin(&s.gyr) && fin(&s.acc)) {
+        let imu = [s.gyr.x, s.gyr.y, s.gyr.z, s.acc.x, s.acc.y, s.acc.z];
+        if !(s.t_s.is_finite() && all_finite(&imu)) {
             return self.unchanged(flags_rejected(flags), rec);
         }
         // A magnetometer sample counts when finite, wanted, and new (sample-and-hold
@@ -1013,7 +1035,7 @@ impl<T: Real> Ekf<T> {
         let dt = T::c(dt_f64);
         let gap = dt > self.p.max_dt;
         // Densities are converted to per-sample variances with the nominal step.
-        let dt_r = dt.min(self.p.max_dt);
+        let dt_r = at_most(dt, self.p.max_dt);
         flags.time_gap = gap;
         // A correction tick: the causal filter's heading is due (a new field sample at least
         // CORRECTION_PERIOD_S after the one it last used: regular spacing, the field's errors
@@ -1100,6 +1122,15 @@ impl<T: Real> Ekf<T> {
         }
         self.q *= exp_small(&(omega * dt));
         self.q.renormalize_fast();
+        // The rotation of the propagated attitude, for the low-pass input below, the next
+        // step's transition and the estimate, unless this step is a correction tick: the
+        // corrections change the attitude again, and the step's end computes it then.
+        if tick {
+            self.rot_stale = true;
+        } else {
+            self.rot = self.q.to_rotation_matrix().into_inner();
+            self.rot_stale = false;
+        }
         self.time_since_init_s += dt;
         if let Some(r) = rec.as_deref_mut() {
             r.dt = dt;
@@ -1148,9 +1179,14 @@ impl<T: Real> Ekf<T> {
             flags.acc_rejected = true;
         }
         let f_inst = if acc_ok {
-            match self.aid_at(s.t_s) {
-                Some(aid) => self.q * (s.acc - aid),
-                None => self.q * s.acc,
+            let a = match self.aid_at(s.t_s) {
+                Some(aid) => s.acc - aid,
+                None => s.acc,
+            };
+            if self.rot_stale {
+                self.q * a
+            } else {
+                self.rot * a
             }
         } else {
             self.f_lpf
@@ -1328,7 +1364,7 @@ impl<T: Real> Ekf<T> {
             // body-frame kinematics of a fixed earth vector, ṁ = −ω × m.
             let wxm = omega.cross(&raw);
             let mag = raw - wxm * self.mag_delay;
-            let dt_mag = T::c(s.t_s - self.t_last_mag).max(dt_r).min(T::one());
+            let dt_mag = at_most(at_least(T::c(s.t_s - self.t_last_mag), dt_r), T::one());
             self.t_last_mag = s.t_s;
             self.propagate_deferred();
             if !self.heading_initialised {
@@ -1366,7 +1402,9 @@ impl<T: Real> Ekf<T> {
             self.cov_dirty = false;
             self.sanitise_cov();
         }
-        if !(all_finite(self.q.coords.as_slice()) && fin(&self.bias)) {
+        // (Only a correction or a gap can make the state not finite: the propagation of a
+        // finite attitude by a finite, bounded rate over a bounded step stays finite.)
+        if (self.rot_stale || gap) && !(all_finite(self.q.coords.as_slice()) && fin(&self.bias)) {
             // Numerically lost (should not happen): start again from the next sample.
             self.reset();
             return self.unchanged(flags_rejected(FilterFlags::default()), rec);
@@ -1374,7 +1412,12 @@ impl<T: Real> Ekf<T> {
         if let Some(r) = rec {
             self.record_now(r, false);
         }
-        self.finish(s, flags)
+        if self.rot_stale {
+            self.finish(s, flags)
+        } else {
+            self.last_acc = Some(s.acc);
+            flags
+        }
     }
 
     /// A step that leaves the state unchanged: the previous estimate is reported with `flags`
@@ -1559,6 +1602,7 @@ impl<T: Real> Ekf<T> {
         let d = wrap_pi(self.p.psi_ref - T::atan2(me.y, me.x));
         let rz = UnitQuaternion::from_axis_angle(&Vector3::z_axis(), d);
         self.q = rz * self.q;
+        self.rot_stale = true;
         self.f_lpf = rz * self.f_lpf;
         self.f_lpf1 = rz * self.f_lpf1;
         self.f_slow = rz * self.f_slow;
@@ -1750,6 +1794,8 @@ impl<T: Real> Ekf<T> {
 
     /// Adds a correction to the pending one (unless it is not finite).
     fn inject(&mut self, dx: &Vec6<T>) {
+        // (Also after a scale correction alone: every update that changes `pending_s` injects.)
+        self.pending_any = true;
         if all_finite(dx.as_slice()) {
             self.pending += dx;
         }
@@ -1758,6 +1804,10 @@ impl<T: Real> Ekf<T> {
     /// Applies the pending error-state correction to the nominal state (and the low-pass
     /// state).
     fn flush(&mut self) {
+        if !self.pending_any {
+            return;
+        }
+        self.pending_any = false;
         let ds = core::mem::replace(&mut self.pending_s, Vector3::zeros());
         if !ds.iter().all(|x| x.is_zero()) && all_finite(ds.as_slice()) {
             // A MEMS gyro's scale error is a few percent at most: beyond ±10 % the estimate
@@ -1774,6 +1824,7 @@ impl<T: Real> Ekf<T> {
         let dq = exp_small(&dth);
         self.q = dq * self.q;
         self.q.renormalize_fast();
+        self.rot_stale = true;
         self.m_lpf = rotate_small(&dth, &self.m_lpf);
         self.f_slow = rotate_small(&dth, &self.f_slow);
         // (The first stage of the low-pass exists only with two stages.)
@@ -1929,10 +1980,15 @@ impl<T: Real> Ekf<T> {
             // β(2 − β) A.
             let cbb = beta * (T::c(2.0) - beta);
             for c in 0..6 {
-                for rr in 0..6 {
-                    let a = w0[rr] * w0[c] + w1[rr] * w1[c];
-                    let a = if rr >= 3 && c >= 3 { a * cbb } else { a };
-                    p[c][rr] -= a;
+                let (x0, x1) = (w0[c], w1[c]);
+                for rr in 0..3 {
+                    p[c][rr] -= w0[rr] * x0 + w1[rr] * x1;
+                }
+                // (The bias–bias block: the same product scaled, `a·b = b·a` keeps it
+                // symmetric.)
+                let f = if c >= 3 { cbb } else { T::one() };
+                for rr in 3..6 {
+                    p[c][rr] -= (w0[rr] * x0 + w1[rr] * x1) * f;
                 }
             }
             for d in &mut dx.as_mut_slice()[3..] {
@@ -2212,13 +2268,12 @@ impl<T: Real> Ekf<T> {
             // The scale variances stay positive and within their prior (they only shrink).
             let z = &mut self.cov_ss.data.0;
             let prior = self.p.scale_init_var;
+            let lo = eps * prior;
             for (i, col) in z.iter_mut().enumerate() {
+                // (Comparisons rather than `min`: NaN is already replaced by `lo`.)
                 let d = col[i];
-                col[i] = if d > eps * prior {
-                    d.min(prior)
-                } else {
-                    eps * prior
-                };
+                let d = if d > lo { d } else { lo };
+                col[i] = if d < prior { d } else { prior };
             }
         }
         let p = &mut self.cov.data.0;
@@ -2250,6 +2305,7 @@ impl<T: Real> Ekf<T> {
     /// and the sample the estimate is built from ([`Self::report`]).
     fn finish(&mut self, s: &ImuSample<T>, flags: FilterFlags) -> FilterFlags {
         self.rot = self.q.to_rotation_matrix().into_inner();
+        self.rot_stale = false;
         self.last_acc = Some(s.acc);
         flags
     }
@@ -2347,7 +2403,10 @@ pub(crate) fn sigma_tilt_heading<T: Real>(cov: &Matrix3<T>) -> Vector2<T> {
 /// (no trigonometric call: `cϑ cψ = R₀₀`, `cϑ sψ = R₁₀`, `sϑ = −R₂₀`). Near ±90° pitch, where
 /// roll and yaw are not separable, the earth-frame σ are returned.
 pub(crate) fn sigma_rpy<T: Real>(rot: &Matrix3<T>, cov: &Matrix3<T>) -> Vector3<T> {
-    let cth = (rot[(0, 0)] * rot[(0, 0)] + rot[(1, 0)] * rot[(1, 0)]).sqrt();
+    // cos²ϑ, and the products with its reciprocal (no square root for cos ϑ itself):
+    // `cψ/cϑ = R₀₀/cos²ϑ`, `tϑ cψ = −R₂₀ R₀₀/cos²ϑ`, and the pitch's `(−sψ, cψ)` is
+    // `(−R₁₀, R₀₀)/cos ϑ` (its quadratic form divided by cos²ϑ).
+    let c2 = rot[(0, 0)] * rot[(0, 0)] + rot[(1, 0)] * rot[(1, 0)];
     let (c00, c01, c02, c11, c12, c22) = (
         cov[(0, 0)],
         cov[(0, 1)],
@@ -2356,19 +2415,21 @@ pub(crate) fn sigma_rpy<T: Real>(rot: &Matrix3<T>, cov: &Matrix3<T>) -> Vector3<
         cov[(1, 2)],
         cov[(2, 2)],
     );
-    // rᵀ C r for r = (a, b, 0) and r = (a, b, 1), C symmetric.
-    let var2 = |a: T, b: T| a * a * c00 + b * b * c11 + T::c(2.0) * a * b * c01;
-    if cth < T::c(1e-3) {
+    // rᵀ C r for r = (a, b, 0), C symmetric.
+    let c01x2 = c01 + c01;
+    let var2 = |a: T, b: T| a * (a * c00 + b * c01x2) + b * b * c11;
+    if c2 < T::c(1e-6) {
         return Vector3::new(c00, c11, c22).map(|d| d.max(T::zero()).sqrt());
     }
-    let inv = T::one() / cth;
-    let (cy, sy) = (rot[(0, 0)] * inv, rot[(1, 0)] * inv);
-    let tth = -rot[(2, 0)] * inv;
-    let (ya, yb) = (tth * cy, tth * sy);
-    let vyaw = var2(ya, yb) + c22 + T::c(2.0) * (ya * c02 + yb * c12);
+    let inv2 = T::one() / c2;
+    let (r00, r10) = (rot[(0, 0)] * inv2, rot[(1, 0)] * inv2);
+    let (ya, yb) = (-rot[(2, 0)] * r00, -rot[(2, 0)] * r10);
+    let vyaw = var2(ya, yb) + c22 + (ya * c02 + yb * c12) * T::c(2.0);
     Vector3::new(
-        var2(cy * inv, sy * inv).max(T::zero()).sqrt(),
-        var2(-sy, cy).max(T::zero()).sqrt(),
+        var2(r00, r10).max(T::zero()).sqrt(),
+        (var2(-rot[(1, 0)], rot[(0, 0)]) * inv2)
+            .max(T::zero())
+            .sqrt(),
         vyaw.max(T::zero()).sqrt(),
     )
 }

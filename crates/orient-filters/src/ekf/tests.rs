@@ -1249,3 +1249,95 @@ fn reported_sigma_between_propagations_is_the_exact_one() {
     assert!(deferred > 10_000, "{deferred}");
     assert!(worst_start.max(worst) < 2e-3, "{worst_start} {worst}");
 }
+
+/// `sigma_rpy` against the Euler angles' own Jacobian, taken numerically: for an earth-frame
+/// attitude error `δθ` (`q' = Exp(δθ) q`, the filter's convention) the roll, pitch and yaw
+/// move by `J δθ`, so their variances are the diagonal of `J C Jᵀ`. Hand-checked case first:
+/// level and facing north, the angles are the earth-frame axes (σ = √diag C).
+#[test]
+fn sigma_rpy_is_the_euler_jacobian_of_the_earth_frame_covariance() {
+    use orient_core::attitude::Euler;
+    let c = Matrix3::new(4e-4, 1e-4, -5e-5, 1e-4, 9e-4, 2e-4, -5e-5, 2e-4, 2.5e-3);
+    let level = sigma_rpy(&Matrix3::identity(), &c);
+    for (k, v) in [4e-4f64, 9e-4, 2.5e-3].iter().enumerate() {
+        assert!((level[k] - v.sqrt()).abs() < 1e-15, "level: {level:?}");
+    }
+    for (yaw, pitch, roll) in [
+        (30.0, 40.0, -20.0),
+        (-150.0, -75.0, 120.0),
+        (95.0, 10.0, 170.0),
+    ] {
+        let e = Euler::from_degrees(yaw, pitch, roll);
+        let q: UnitQuaternion<f64> = e.to_quaternion();
+        let angles = |q: &UnitQuaternion<f64>| {
+            let e = Euler::from_quaternion(q);
+            Vector3::new(e.roll, e.pitch, e.yaw)
+        };
+        let h = 1e-6;
+        let mut j = Matrix3::zeros();
+        for a in 0..3 {
+            let mut d = Vector3::zeros();
+            d[a] = h;
+            let plus = angles(&(UnitQuaternion::from_scaled_axis(d) * q));
+            let minus = angles(&(UnitQuaternion::from_scaled_axis(-d) * q));
+            j.set_column(a, &((plus - minus).map(wrap_pi) / (2.0 * h)));
+        }
+        let want = (j * c * j.transpose()).diagonal().map(f64::sqrt);
+        let got = sigma_rpy(&q.to_rotation_matrix().into_inner(), &c);
+        assert!(
+            (got - want).abs().max() < 1e-8,
+            "yaw {yaw} pitch {pitch} roll {roll}: {got:?} against {want:?}"
+        );
+    }
+}
+
+/// The rotation matrix the filter keeps (`rot`: the next step's transition, the low-pass
+/// input, the estimate) is that of its attitude after every step, bit for bit, whichever path
+/// the step took (ticks with corrections, steps between them, a rest, a time gap, a rejected
+/// sample), at 286 Hz with the field every third sample and at 100 Hz, for the causal filter
+/// and the smoother's forward pass (whose heading corrections fall between the ticks).
+#[test]
+fn kept_rotation_is_the_attitudes_after_every_step() {
+    let runs = [(1.0 / 286.0, 3), (0.01, 1)];
+    for ((dt, mag_every), smoothing) in runs.iter().flat_map(|r| [(*r, false), (*r, true)]) {
+        let mut sim = Sim::new(11, dt);
+        sim.gyr_noise = 0.01f64.to_radians();
+        sim.acc_noise = 0.002;
+        sim.mag_noise = 0.2;
+        sim.bias = Vector3::new(0.2, -0.1, 0.15).map(f64::to_radians);
+        let mut f = if smoothing {
+            Ekf::<f32>::for_smoothing(EkfSettings::default())
+        } else {
+            Ekf::<f32>::new(EkfSettings::default())
+        };
+        let n = (40.0 / dt) as usize;
+        for k in 0..n {
+            let t = k as f64 * dt;
+            // Turns, a rest from 15 to 25 s, a gap at 30 s.
+            let w = if (15.0..25.0).contains(&t) {
+                Vector3::zeros()
+            } else {
+                Vector3::new(
+                    (0.9 * t).sin(),
+                    0.8 * (0.6 * t).cos(),
+                    1.2 * (0.4 * t).sin(),
+                )
+            };
+            if (30.0..30.5).contains(&t) {
+                sim.step::<f32>(w, Vector3::zeros(), Vector3::zeros());
+                continue;
+            }
+            let mut s = sim.step::<f32>(w, Vector3::zeros(), Vector3::zeros());
+            if k % mag_every != 0 {
+                s.mag = None;
+            }
+            if k == n / 2 {
+                s.gyr.x = f32::NAN;
+            }
+            f.update(&s);
+            assert!(!f.rot_stale, "step {k}");
+            assert_eq!(f.rot, f.q.to_rotation_matrix().into_inner(), "step {k}");
+        }
+        assert!(f.is_initialised());
+    }
+}
