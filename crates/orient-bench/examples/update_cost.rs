@@ -4,9 +4,10 @@
 //!
 //! `cargo run --release -p orient-bench --example update_cost -- [TRIAL.csv] [REPS] [WHICH]`
 //!
-//! WHICH: `all` (default), `f64`, `f32`, `6d`, `nolag`, `noscale` (`gyro_scale_init = 0`) or
-//! `smooth` (the offline smoother,
-//! f64, whole log per pass) — one variant alone, e.g. for
+//! WHICH: `all` (default), `f64`, `f32`, `6d`, `nolag`, `noscale` (`gyro_scale_init = 0`),
+//! `smooth` (the offline smoother, f64, whole log per pass) or, built with `--features peers`,
+//! `vqfrs` (the vqf-rs crate's port of VQF, f64, with the outputs VQF's C++ driver reads) — one
+//! variant alone, e.g. for
 //! `valgrind --tool=callgrind --toggle-collect='*update_cost::run*'`, whose instruction count
 //! divided by `REPS · samples` is the load-independent cost per update.
 //!
@@ -34,6 +35,35 @@ fn run<T: Real>(samples: &[ImuSample<T>], settings: EkfSettings, reps: usize) ->
     }
     t0.elapsed().as_secs_f64() / (reps * samples.len()) as f64
 }
+
+/// vqf-rs over the samples (9D, the log's mean sample time), reading after each update what
+/// `vqf_cpp_driver.cpp` reads with `OUTPUTS=2`: the 9D and 6D quaternions, the bias and its σ,
+/// δ, the rest and disturbance flags.
+/// (`rows`: gyro, accelerometer, field as arrays, converted before the measured region.)
+#[cfg(feature = "peers")]
+#[inline(never)]
+fn run_vqfrs(rows: &[VqfRow], ts: f64, reps: usize) -> f64 {
+    let n = rows.len();
+    let t0 = Instant::now();
+    for _ in 0..reps {
+        let mut v = vqf_rs::VQF::new(ts, None, None, None);
+        for (g, a, m) in rows {
+            v.update(*g, *a, *m);
+            black_box((
+                v.quat_9d(),
+                v.quat_6d(),
+                v.bias_estimate(),
+                v.delta(),
+                v.rest_detected(),
+                v.mag_dist_detected(),
+            ));
+        }
+    }
+    t0.elapsed().as_secs_f64() / (reps * n) as f64
+}
+
+#[cfg(feature = "peers")]
+type VqfRow = ([f64; 3], [f64; 3], Option<[f64; 3]>);
 
 #[inline(never)]
 fn run_smooth(samples: &[ImuSample<f64>], reps: usize) -> f64 {
@@ -86,6 +116,19 @@ fn main() {
         println!(
             "ekf 6D f64: {:.0} ns/sample",
             1e9 * run(&s64, st.without_mag(), reps)
+        );
+    }
+    #[cfg(feature = "peers")]
+    if want("vqfrs") {
+        let n = s64.len();
+        let ts = (s64[n - 1].t_s - s64[0].t_s) / (n - 1) as f64;
+        let rows: Vec<VqfRow> = s64
+            .iter()
+            .map(|s| (s.gyr.into(), s.acc.into(), s.mag.map(Into::into)))
+            .collect();
+        println!(
+            "vqf-rs 9D f64: {:.0} ns/sample",
+            1e9 * run_vqfrs(&rows, ts, reps)
         );
     }
     if want("smooth") {

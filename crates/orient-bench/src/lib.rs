@@ -19,9 +19,11 @@
 //!   trial without criterion.
 //! * `scripts/compare_peers.sh` — creates a venv, installs `vqf` and `imufusion` from PyPI and
 //!   runs them on the same CSVs with the same metrics (`compare_peers.py`).
-//! * `scripts/vqf_cpp_cost.sh` — instructions per sample (callgrind) of VQF's C++ (compiled
-//!   from the sources in that package, `vqf_cpp_driver.cpp`) and of orient's EKF and smoother
-//!   on one trial, like for like; `ARCH=x86-64-v3` builds both for AVX2.
+//! * `scripts/vqf_cpp_cost.sh` — cost per sample of orient's EKF and smoother and of the peers
+//!   on one trial, like for like: instructions (callgrind) and CPU time (fastest of interleaved
+//!   runs) of VQF's C++ (compiled from the sources in that package, `vqf_cpp_driver.cpp`),
+//!   x-io Fusion's C (from the `imufusion` sdist, `fusion_driver.c`) and vqf-rs (`update_cost`'s
+//!   `vqfrs` variant, feature `peers`); `ARCH=x86-64-v3` builds them for AVX2.
 #![deny(missing_docs)]
 
 pub mod broad;
