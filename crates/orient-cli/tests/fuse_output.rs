@@ -39,17 +39,17 @@ fn fuse_csv_on_the_bundled_excerpt_is_unchanged() {
         // means (2.54 / 2.49 / 0.51 → 2.53 / 2.48 / 0.51).
         // Session 11: the low-pass input rotated with the rotation matrix instead of the
         // quaternion, the roll/pitch/yaw σ without the square root of cos²ϑ (rounding-level:
-        // at most 6e-13° in the angles and σ, 1.5e-15 in the quaternions).
-        (&["--frame", "enu"], 6_720_567, 0x7568_77fc_b596_5270),
+        // at most 1e-12° in the angles and σ).
+        (&["--frame", "enu"], 6_720_464, 0xae0d_fec9_e3f6_bbcc),
         (
             &["--frame", "enu", "--smooth"],
             // Session 6: the smoother's forward pass has the Bayesian heading update.
             // Session 9: its tilt corrections at most every 10 ms.
             // Session 10: rest updates on 100-ms means (3.235 → 3.228 total); the first
             // pass causal, its delay and (weighted) gyro scale applied (3.228 → 3.217).
-            // Session 11: the same rounding-level changes (at most 4e-12° in the angles).
-            6_738_652,
-            0xf2bd_373e_b2ae_3548,
+            // Session 11: the same rounding-level changes (at most 3.7e-12° in the angles).
+            6_738_056,
+            0x8894_ebbb_645a_6397,
         ),
         (&["--filter", "madgwick"], 4_814_669, 0x91cf_5b68_85e1_e29e),
     ];
