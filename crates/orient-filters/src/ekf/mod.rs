@@ -654,8 +654,9 @@ pub struct Ekf<T: Real> {
     /// Whether an update of this step added to `pending` or `pending_s` (otherwise `flush`
     /// has nothing to apply).
     pending_any: bool,
-    /// Whether the attitude changed after `rot` was computed from it (a correction applied,
-    /// the heading aligned): the step's end recomputes `rot` only then.
+    /// Whether the attitude changed after `rot` was computed from it (set wherever `q` is
+    /// assigned other than by the propagation between ticks): `finish` recomputes `rot` only
+    /// then.
     rot_stale: bool,
     t_prev: f64,
     t_last_mag: f64,
@@ -1412,12 +1413,7 @@ impl<T: Real> Ekf<T> {
         if let Some(r) = rec {
             self.record_now(r, false);
         }
-        if self.rot_stale {
-            self.finish(s, flags)
-        } else {
-            self.last_acc = Some(s.acc);
-            flags
-        }
+        self.finish(s, flags)
     }
 
     /// A step that leaves the state unchanged: the previous estimate is reported with `flags`
@@ -1469,6 +1465,7 @@ impl<T: Real> Ekf<T> {
             return false;
         };
         self.q = q;
+        self.rot_stale = true;
         self.bias = Vector3::zeros();
         self.cov = Mat6::zeros();
         self.deferred = DeferredTransition::new();
@@ -1538,6 +1535,7 @@ impl<T: Real> Ekf<T> {
         };
         let keep_heading_var = self.cov[(2, 2)];
         self.q = q;
+        self.rot_stale = true;
         for i in 0..3 {
             for j in 0..3 {
                 self.cov_xs[(i, j)] = T::zero();
@@ -2301,11 +2299,14 @@ impl<T: Real> Ekf<T> {
         }
     }
 
-    /// Ends a step that changed the state: `R(q)` for the next transition and the output,
-    /// and the sample the estimate is built from ([`Self::report`]).
+    /// Ends a step that changed the state: `R(q)` for the next transition and the output (if
+    /// the attitude changed after it was last computed, `rot_stale`), and the sample the
+    /// estimate is built from ([`Self::report`]).
     fn finish(&mut self, s: &ImuSample<T>, flags: FilterFlags) -> FilterFlags {
-        self.rot = self.q.to_rotation_matrix().into_inner();
-        self.rot_stale = false;
+        if self.rot_stale {
+            self.rot = self.q.to_rotation_matrix().into_inner();
+            self.rot_stale = false;
+        }
         self.last_acc = Some(s.acc);
         flags
     }
