@@ -35,6 +35,7 @@ DEFAULT_GRID = {
     "mag_delay_window_s": "5,10,15,30,60",
     "mag_innovation_gate_sigma": "3,4,5,7,10",
     "init_heading_sigma_deg": "10,20,30,60,90",
+    "mag_start_window_s": "3,6,12,24,48",
 }
 
 DEFAULTS = {
@@ -48,6 +49,7 @@ DEFAULTS = {
     "mag_delay_window_s": "15",
     "mag_innovation_gate_sigma": "5",
     "init_heading_sigma_deg": "30",
+    "mag_start_window_s": "12",
 }
 
 ROW = re.compile(r"^\s{4}(\S+)\s+([-\d.NaN]+)\s+([-\d.NaN]+)\s+([-\d.NaN]+)")

@@ -113,6 +113,7 @@ pub fn settings_override(settings: &mut EkfSettings, kv: &str) -> Result<(), Ben
         mag_new_first_time_s,
         mag_new_min_gyr_dps,
         mag_max_reject_s,
+        mag_start_window_s,
         mag_reject_noise_factor,
         mag_innovation_gate_sigma,
         mag_innovation_max_reject_s,

@@ -234,6 +234,7 @@ typedef struct {
   double mag_new_min_gyr_dps;
   double mag_max_reject_s;
   double mag_reject_noise_factor;
+  double mag_start_window_s;
   double mag_innovation_gate_sigma;
   double mag_innovation_max_reject_s;
   double rest_gyr_threshold_dps;

@@ -34,7 +34,10 @@
 //!   covariance is updated with the Joseph form valid for any gain. A magnetic disturbance can
 //!   therefore never tilt roll and pitch. Disturbances are detected from the field norm and dip
 //!   against a tracked reference (module `mag_reference`) and by innovation gating; both rejections
-//!   end after a maximum time.
+//!   end after a maximum time. In a start window after initialisation
+//!   ([`EkfSettings::mag_start_window_s`]) the detector's verdict is not used: its reference
+//!   comes from the same start and may itself be a disturbed field, so every field of the
+//!   window is averaged into the heading.
 //! * **Consistency weighting** (one default for every sensor): the accelerometer's noise
 //!   density is raised by its measured inconsistency with the gyro — the wander of the τ
 //!   strapdown low-pass about a 3τ one, which corrections rotate alike, so that an attitude
@@ -154,6 +157,7 @@ struct Params<T: Real> {
     mag_new_first_time: T,
     mag_new_min_gyr: T,
     mag_max_reject: T,
+    mag_start_window: T,
     mag_reject_factor2: T,
     mag_gate2: T,
     mag_innov_max_reject: T,
@@ -234,6 +238,7 @@ impl<T: Real> Params<T> {
             mag_new_first_time: c(s.mag_new_first_time_s),
             mag_new_min_gyr: c(s.mag_new_min_gyr_dps * d2r),
             mag_max_reject: c(s.mag_max_reject_s),
+            mag_start_window: c(s.mag_start_window_s),
             mag_reject_factor2: c(sq(s.mag_reject_noise_factor)),
             mag_gate2: c(sq(s.mag_innovation_gate_sigma)),
             mag_innov_max_reject: c(s.mag_innovation_max_reject_s),
@@ -2086,10 +2091,13 @@ impl<T: Real> Ekf<T> {
             // The innovation-gate recovery needs a field that stays homogeneous throughout.
             self.mag_innov_reject_s = T::zero();
             self.mag_reject_s += dt_mag;
-            if self.mag_reject_s < p.mag_max_reject {
-                return false;
+            // (In the start window every field is used: EkfSettings::mag_start_window_s.)
+            if !(self.time_since_init_s < p.mag_start_window) {
+                if self.mag_reject_s < p.mag_max_reject {
+                    return false;
+                }
+                var *= p.mag_reject_factor2;
             }
-            var *= p.mag_reject_factor2;
         } else {
             self.mag_reject_s = T::zero();
         }

@@ -197,6 +197,19 @@ pub struct EkfSettings {
     pub mag_max_reject_s: f64,
     /// Noise-density factor used while recovering from a long rejection. Default 2.
     pub mag_reject_noise_factor: f64,
+    /// Start window, s: for this long after the attitude is initialised, every field sample
+    /// corrects the heading, whatever the disturbance detector says. The detector can only
+    /// compare fields with a reference taken from the same start (a first sample, confirmed
+    /// after [`Self::mag_new_first_time_s`]), which may itself be a disturbed field: rejecting
+    /// by it ties the heading to the first field seen. Averaging every field of the window
+    /// instead (each weighted by its measured wander, like any other) is what VQF does in its
+    /// first heading time constant (its 1/N start gain; D. Laidig and T. Seel, Information
+    /// Fusion 91, 2023, Sec. 3.4). The innovation gate still applies. Chosen
+    /// leave-one-folder-out and leave-one-group-out (`crates/orient-bench/results/README.md`,
+    /// session 12, and `logo_start.md`): 9–17 s is the good range on the smartphones (BROAD
+    /// is flat), 18 s and more lets a disturbance early in a smartphone walk take over the
+    /// heading; 12 is its middle. 0 switches it off. Default 12.
+    pub mag_start_window_s: f64,
     /// Innovation gate of the heading update, in σ of the innovation. Default 5.
     pub mag_innovation_gate_sigma: f64,
     /// Longest rejection by the innovation gate alone (norm and dip fine), s: after it the
@@ -288,6 +301,7 @@ impl Default for EkfSettings {
             mag_new_min_gyr_dps: 20.0,
             mag_max_reject_s: 60.0,
             mag_reject_noise_factor: 2.0,
+            mag_start_window_s: 12.0,
             mag_innovation_gate_sigma: 5.0,
             mag_innovation_max_reject_s: 3.0,
             rest_gyr_threshold_dps: 2.0,

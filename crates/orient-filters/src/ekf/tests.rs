@@ -1341,3 +1341,69 @@ fn kept_rotation_is_the_attitudes_after_every_step() {
         assert!(f.is_initialised());
     }
 }
+
+/// A turning sensor whose first 6.5 s see a field rotated by 20° and 13 % weaker (within the
+/// detector's bounds: it becomes the confirmed reference), followed by the true field, 15 %
+/// stronger than that reference and therefore judged disturbed until it has been stable for
+/// `mag_new_time_s`. Returns the mean heading error (°) over 12–25 s and the share of the
+/// field samples of 7–12 s and of 13–25 s flagged as disturbed (skipped).
+fn disturbed_start(window_s: f64, seed: u64) -> (f64, f64, f64) {
+    let dt = 0.01;
+    let mut sim = Sim::new(seed, dt);
+    sim.gyr_noise = 0.01f64.to_radians();
+    sim.acc_noise = 0.002;
+    sim.mag_noise = 0.1;
+    sim.heading_noise = 0.3f64.to_radians();
+    let truth = sim.field;
+    let rz = UnitQuaternion::from_axis_angle(&Vector3::z_axis(), 20f64.to_radians());
+    let mut f = Ekf::<f64>::new(EkfSettings {
+        mag_start_window_s: window_s,
+        ..EkfSettings::default()
+    });
+    let (mut err, mut n) = (0.0, 0);
+    let (mut in_window, mut nw, mut after, mut na) = (0, 0, 0, 0);
+    for k in 0..2500 {
+        let t = k as f64 * dt;
+        sim.field = if t < 6.5 { rz * truth * 0.87 } else { truth };
+        let w = Vector3::new(0.3 * (0.5 * t).sin(), 0.2 * (0.3 * t).cos(), 0.4);
+        let s = sim.step::<f64>(w, Vector3::zeros(), Vector3::zeros());
+        let e = f.update(&s);
+        let d = usize::from(e.flags.mag_disturbed);
+        if (7.0..12.0).contains(&t) {
+            in_window += d;
+            nw += 1;
+        }
+        if (13.0..25.0).contains(&t) {
+            after += d;
+            na += 1;
+        }
+        if t >= 12.0 {
+            err += errors(&e.q, &sim.q).0.to_degrees();
+            n += 1;
+        }
+    }
+    (
+        err / n as f64,
+        in_window as f64 / nw as f64,
+        after as f64 / na as f64,
+    )
+}
+
+#[test]
+fn the_start_window_averages_a_wrong_start_field_with_the_later_ones() {
+    for seed in 1..4 {
+        let (off, off_w, off_a) = disturbed_start(0.0, seed);
+        let (on, on_w, on_a) = disturbed_start(12.0, seed);
+        std::println!(
+            "seed {seed}: heading error {off:.2}° without the start window, {on:.2}° with it; \
+             flagged disturbed in 7–12 s {off_w:.2} / {on_w:.2}, in 13–25 s {off_a:.2} / {on_a:.2}"
+        );
+        // Without the window the start field holds the heading 20° off; with it, the true
+        // field of the window is averaged in (weighted down by the wander its jump causes).
+        assert!(off > 18.5, "{off}");
+        assert!(on < 0.9 * off, "{on} against {off}");
+        // Inside the window every field is used; after it the detector rejects as before.
+        assert!(off_w > 0.99 && on_w == 0.0, "{off_w} {on_w}");
+        assert!(off_a > 0.99 && on_a > 0.99, "{off_a} {on_a}");
+    }
+}
