@@ -151,7 +151,7 @@ pub fn run(a: Args) -> Result<()> {
          crates/orient-bench/results):\n  \
          BROAD, 14 trials:        ekf 1.84, ekf smoothed 1.66, VQF 2.76, offline VQF 2.41, \
          madgwick 5.34, mahony 7.71\n  \
-         smartphones, 41 trials:  ekf 4.78, ekf smoothed 3.27, VQF 6.94, offline VQF 4.85"
+         smartphones, 41 trials:  ekf 4.78, ekf smoothed 3.26, VQF 6.94, offline VQF 4.85"
     );
     let moving: Vec<f64> = records
         .iter()

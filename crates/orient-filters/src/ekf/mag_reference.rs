@@ -16,6 +16,9 @@ pub(crate) enum MagVerdict {
     Undisturbed,
     /// Norm or dip away from the reference.
     Disturbed,
+    /// A new field, stable long enough, replaced the reference with this sample: use it (the
+    /// heading may be far off after the disturbance, and the field's own low-pass is stale).
+    NewReference,
 }
 
 /// Tracked reference norm/dip and the candidate for a new reference.
@@ -125,7 +128,7 @@ impl<T: Real> MagReference<T> {
             self.ref_dip = self.cand_dip;
             self.confirmed = true;
             self.cand_time_s = T::zero();
-            return MagVerdict::Undisturbed;
+            return MagVerdict::NewReference;
         }
         MagVerdict::Disturbed
     }
@@ -154,7 +157,7 @@ mod tests {
                 5.0,
                 20f64.to_radians(),
             );
-            if v == MagVerdict::Undisturbed && first.is_none() {
+            if v != MagVerdict::Disturbed && first.is_none() {
                 first = Some(k as f64 * dt);
             }
         }

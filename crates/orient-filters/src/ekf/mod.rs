@@ -50,7 +50,12 @@
 //!   innovations during rotation (`Ekf::mag_delay_s`), unless fixed by
 //!   [`EkfSettings::mag_delay_s`].
 //! * **Glitches**: a specific force beyond [`EkfSettings::acc_outlier_g`] or a field four times
-//!   off the tracked norm enters no state.
+//!   off the tracked norm enters no state. A field that stays that far off for half a second is
+//!   no glitch: the disturbance detector sees it (never the heading), so that it can become the
+//!   new reference. When a new reference replaces the old one, the field's low-pass restarts,
+//!   and an innovation beyond the gate of the heading's own uncertainty (without the wander
+//!   measured on the old field) starts the innovation recovery at once: after a start at a
+//!   magnet the heading may be anything.
 //! * **Rest**: when the sensor is detected at rest (module `rest`), the gyro reading is a direct
 //!   measurement of the bias, which sharpens the bias estimate. In motion the bias is estimated
 //!   through the cross-covariance with the accelerometer-observed tilt.
@@ -282,6 +287,12 @@ pub(crate) fn exp_small<T: Real>(v: &Vector3<T>) -> UnitQuaternion<T> {
 /// a glitch and is dropped (no real disturbance near a sensor changes the field that much
 /// without the sensor itself being at a magnet, where heading is lost anyway).
 const MAG_OUTLIER_FACTOR: f64 = 4.0;
+
+/// A field that stays beyond [`MAG_OUTLIER_FACTOR`] for this long is no glitch but a field of
+/// its own, s: it then reaches the disturbance detector (never the heading), which can take
+/// it as the new reference. Without this, a reference taken inside a strong disturbance (a
+/// start at a magnet) would make the real field a "glitch" for ever.
+const MAG_GLITCH_MAX_S: f64 = 0.5;
 
 /// Prior 1-σ of the magnetometer delay behind the gyro, s (delays of real sensors: 10 ms on
 /// BROAD's, 30–40 ms on a Nexus 5).
@@ -666,6 +677,8 @@ pub struct Ekf<T: Real> {
     t_prev: f64,
     t_last_mag: f64,
     last_mag: Option<Vector3<T>>,
+    /// Time of the first of the current run of fields beyond the glitch bound (NaN: none).
+    mag_far_since_s: f64,
     initialised: bool,
     heading_initialised: bool,
     time_since_init_s: T,
@@ -738,6 +751,7 @@ impl<T: Real> Ekf<T> {
             t_prev: 0.0,
             t_last_mag: 0.0,
             last_mag: None,
+            mag_far_since_s: f64::NAN,
             initialised: false,
             heading_initialised: false,
             time_since_init_s: T::zero(),
@@ -1000,12 +1014,24 @@ impl<T: Real> Ekf<T> {
         let mut mag = s.mag.filter(|m| self.settings.use_mag && fin(m));
         // A single absurd field (a glitch: a quarter or four times the tracked reference
         // norm) is dropped before it reaches any state, the disturbance detector included.
+        // One that persists (MAG_GLITCH_MAX_S) is a field: the detector sees it, the heading
+        // does not (`mag_far`).
+        let mut mag_far = false;
         if let (Some(m), Some(rn)) = (mag, self.mag_ref.norm()) {
             let n2 = m.norm_squared();
             let (hi, lo) = (rn * T::c(MAG_OUTLIER_FACTOR), rn / T::c(MAG_OUTLIER_FACTOR));
             if !(n2 < hi * hi && n2 > lo * lo) {
-                mag = None;
                 flags.mag_disturbed = true;
+                if self.mag_far_since_s.is_nan() {
+                    self.mag_far_since_s = s.t_s;
+                }
+                if s.t_s - self.mag_far_since_s >= MAG_GLITCH_MAX_S {
+                    mag_far = true;
+                } else {
+                    mag = None;
+                }
+            } else {
+                self.mag_far_since_s = f64::NAN;
             }
         }
         if mag.is_some() && mag == self.last_mag {
@@ -1374,7 +1400,9 @@ impl<T: Real> Ekf<T> {
             self.t_last_mag = s.t_s;
             self.propagate_deferred();
             if !self.heading_initialised {
-                self.align_heading(&mag);
+                if !mag_far {
+                    self.align_heading(&mag);
+                }
             } else {
                 if self.full_heading_gain
                     && self.heading_reset_after_start
@@ -1393,7 +1421,7 @@ impl<T: Real> Ekf<T> {
                         r.starts_here = true;
                     }
                 }
-                if !self.update_heading(&mag, &wxm, omega_norm, dt_mag, settle) {
+                if !self.update_heading(&mag, &wxm, omega_norm, dt_mag, settle, mag_far) {
                     flags.mag_disturbed = true;
                 }
             }
@@ -2066,6 +2094,7 @@ impl<T: Real> Ekf<T> {
         omega_norm: T,
         dt_mag: T,
         settle: T,
+        far: bool,
     ) -> bool {
         let p = self.p;
         let me = self.q * m;
@@ -2086,6 +2115,12 @@ impl<T: Real> Ekf<T> {
             p.mag_new_first_time,
             p.mag_new_min_gyr,
         );
+        if far && verdict != MagVerdict::NewReference {
+            // (A persistent field beyond the glitch bound: the detector's, not the heading's,
+            // until the detector takes it as the new reference.)
+            self.mag_innov_reject_s = T::zero();
+            return false;
+        }
         let mut var = p.mag_var_density / dt_mag * settle;
         if verdict == MagVerdict::Disturbed {
             // The innovation-gate recovery needs a field that stays homogeneous throughout.
@@ -2100,6 +2135,13 @@ impl<T: Real> Ekf<T> {
             }
         } else {
             self.mag_reject_s = T::zero();
+            if verdict == MagVerdict::NewReference {
+                // The field's low-pass holds the old field: the jump to the new one is no
+                // wander of this field (it would inflate the heading noise and hide the
+                // heading error from the innovation gate and its recovery), and the wander
+                // measured on the old field is not this field's.
+                self.m_lpf_ok = false;
+            }
         }
         let h2 = me.x * me.x + me.y * me.y;
         // Consistency of the field heading with the gyro, as for the accelerometer: the field
@@ -2125,6 +2167,8 @@ impl<T: Real> Ekf<T> {
             let a = (dt_mag * p.acc_cons_rate).min(T::one());
             self.mag_wander_var += (w2 - self.mag_wander_var) * a;
         }
+        // (The field's own noise, without the wander: see the recovery at a new reference.)
+        let var_own = var;
         var += p.mag_cons_gain * self.mag_wander_var / dt_mag * settle;
         if !(h2 > T::c(1e-2) * n * n) {
             // Field almost vertical: no heading information.
@@ -2147,9 +2191,14 @@ impl<T: Real> Ekf<T> {
         let r = r - h_dot(&self.pending);
         let v = cov_times_heading_h(&self.cov, h[0], h[1]);
         let mut s = h_dot(&v) + var;
-        if r * r > p.mag_gate2 * s && !self.mag_innov_recovering {
+        // A new reference after a disturbance: the heading may be anything by now. An
+        // innovation beyond the gate of the heading's own uncertainty and the field's own
+        // noise (the wander was measured on the old field) starts the recovery at once.
+        let new_ref =
+            verdict == MagVerdict::NewReference && r * r > p.mag_gate2 * (s - var + var_own);
+        if (r * r > p.mag_gate2 * s || new_ref) && !self.mag_innov_recovering {
             self.mag_innov_reject_s += dt_mag;
-            if self.mag_innov_reject_s < p.mag_innov_max_reject {
+            if self.mag_innov_reject_s < p.mag_innov_max_reject && !new_ref {
                 return false;
             }
             // The field looked homogeneous (norm, dip) for the whole time but disagreed with
@@ -2168,6 +2217,13 @@ impl<T: Real> Ekf<T> {
                     self.cov_xs[(2, j)] *= f;
                 }
             }
+            let var = if new_ref {
+                // (The wander measured on the old field is not this one's.)
+                self.mag_wander_var = T::zero();
+                var_own
+            } else {
+                var
+            };
             let v2 = cov_times_heading_h(&self.cov, h[0], h[1]);
             return self.apply_heading(&v2, h_dot(&v2) + var, r, (h[0], h[1]));
         } else if r * r <= p.mag_gate2 * s {

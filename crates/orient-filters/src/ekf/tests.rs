@@ -260,7 +260,7 @@ fn heading_update_never_tilts() {
     f.p.mag_gate2 = 1e12;
     let m = Vector3::new(10.0, 30.0, -20.0);
     for _ in 0..100 {
-        let _ = f.update_heading(&m, &Vector3::zeros(), 0.0, 0.01, 1.0);
+        let _ = f.update_heading(&m, &Vector3::zeros(), 0.0, 0.01, 1.0, false);
         f.flush();
     }
     let tilt_after = f.attitude().inverse() * up;
@@ -1342,24 +1342,31 @@ fn kept_rotation_is_the_attitudes_after_every_step() {
     }
 }
 
-/// A turning sensor whose first 6.5 s see a field rotated by 20° and 13 % weaker (within the
-/// detector's bounds: it becomes the confirmed reference), followed by the true field, 15 %
-/// stronger than that reference and therefore judged disturbed until it has been stable for
-/// `mag_new_time_s`. Returns the mean heading error (°) over 12–25 s and the share of the
-/// field samples of 7–12 s and of 13–25 s flagged as disturbed (skipped).
-fn disturbed_start(window_s: f64, seed: u64) -> (f64, f64, f64) {
+/// The start cases below: 100 Hz, a consumer gyro and accelerometer, a field heading that
+/// wanders by 0.3 °/√Hz, and the default filter with the start window `window_s`.
+fn start_case(window_s: f64, seed: u64) -> (f64, Sim, Ekf<f64>) {
     let dt = 0.01;
     let mut sim = Sim::new(seed, dt);
     sim.gyr_noise = 0.01f64.to_radians();
     sim.acc_noise = 0.002;
     sim.mag_noise = 0.1;
     sim.heading_noise = 0.3f64.to_radians();
-    let truth = sim.field;
-    let rz = UnitQuaternion::from_axis_angle(&Vector3::z_axis(), 20f64.to_radians());
-    let mut f = Ekf::<f64>::new(EkfSettings {
+    let f = Ekf::<f64>::new(EkfSettings {
         mag_start_window_s: window_s,
         ..EkfSettings::default()
     });
+    (dt, sim, f)
+}
+
+/// A turning sensor whose first 6.5 s see a field rotated by 20° and 13 % weaker (within the
+/// detector's bounds: it becomes the confirmed reference), followed by the true field, 15 %
+/// stronger than that reference and therefore judged disturbed until it has been stable for
+/// `mag_new_time_s`. Returns the mean heading error (°) over 12–25 s and the share of the
+/// field samples of 7–12 s and of 13–25 s flagged as disturbed (skipped).
+fn disturbed_start(window_s: f64, seed: u64) -> (f64, f64, f64) {
+    let (dt, mut sim, mut f) = start_case(window_s, seed);
+    let truth = sim.field;
+    let rz = UnitQuaternion::from_axis_angle(&Vector3::z_axis(), 20f64.to_radians());
     let (mut err, mut n) = (0.0, 0);
     let (mut in_window, mut nw, mut after, mut na) = (0, 0, 0, 0);
     for k in 0..2500 {
@@ -1405,5 +1412,57 @@ fn the_start_window_averages_a_wrong_start_field_with_the_later_ones() {
         // Inside the window every field is used; after it the detector rejects as before.
         assert!(off_w > 0.99 && on_w == 0.0, "{off_w} {on_w}");
         assert!(off_a > 0.99 && on_a > 0.99, "{off_a} {on_a}");
+    }
+}
+
+/// Heading error (RMS and worst, °) over `until + 30 s` … 120 s of a turning sensor that
+/// starts at a magnet (`magnet` µT in the sensor frame, so the field turns with the sensor)
+/// which is taken away at `until`.
+fn start_at_a_magnet(window_s: f64, seed: u64, until: f64, magnet: Vector3<f64>) -> (f64, f64) {
+    let (dt, mut sim, mut f) = start_case(window_s, seed);
+    let (mut sum, mut n, mut worst) = (0.0, 0, 0.0f64);
+    for k in 0..12000 {
+        let t = k as f64 * dt;
+        let w = Vector3::new(0.3 * (0.5 * t).sin(), 0.2 * (0.3 * t).cos(), 0.4);
+        let dist = if t < until { magnet } else { Vector3::zeros() };
+        let s = sim.step::<f64>(w, Vector3::zeros(), dist);
+        let e = f.update(&s);
+        if t > until + 30.0 {
+            let h = errors(&e.q, &sim.q).0.to_degrees();
+            sum += h * h;
+            n += 1;
+            worst = worst.max(h);
+        }
+    }
+    ((sum / n as f64).sqrt(), worst)
+}
+
+#[test]
+fn a_start_at_a_magnet_does_not_lock_the_field_out() {
+    // The start field becomes the reference. A strong one (the −150 µT magnet: more than
+    // four times the earth field) used to make the real field a "glitch" for ever (heading
+    // 160° off to the end); with a weaker one the new reference came, but the wander measured
+    // on the magnet's turning field hid the heading error from the innovation gate (3–6° RMS,
+    // 9–17° worst, half a minute later).
+    let magnets = [
+        (8.0, Vector3::new(30.0, -20.0, 10.0)),
+        (8.0, Vector3::new(80.0, -40.0, 120.0)),
+        (20.0, Vector3::new(-150.0, 60.0, 20.0)),
+        (4.0, Vector3::new(10.0, 15.0, 0.0)),
+    ];
+    for (until, m) in magnets {
+        for seed in 1..3 {
+            for window in [0.0, EkfSettings::default().mag_start_window_s] {
+                let (rms, worst) = start_at_a_magnet(window, seed, until, m);
+                std::println!(
+                    "magnet {:?} µT until {until} s, seed {seed}, start window {window} s: \
+                     heading {rms:.2}° RMS, {worst:.2}° worst",
+                    m.as_slice()
+                );
+                // Measured: 0.03–0.10° RMS (0.32° worst) without the window, 0.04–0.34°
+                // (0.87° worst) with it.
+                assert!(rms < 1.0 && worst < 3.0, "{rms} {worst}");
+            }
+        }
     }
 }
