@@ -128,6 +128,7 @@ pub fn settings_override(settings: &mut EkfSettings, kv: &str) -> Result<(), Ben
         init_heading_sigma_deg,
         tilt_sigma_floor_deg,
         heading_sigma_floor_deg,
+        heading_floor_window_s,
         settle_gain,
         settle_s,
     );

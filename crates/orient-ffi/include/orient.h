@@ -248,6 +248,7 @@ typedef struct {
   double init_heading_sigma_deg;
   double tilt_sigma_floor_deg;
   double heading_sigma_floor_deg;
+  double heading_floor_window_s;
   double settle_gain;
   double settle_s;
   // A gyro scale-factor error known before the log (x, y, z, fractions): the rate is

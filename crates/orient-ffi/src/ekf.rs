@@ -86,6 +86,7 @@ pub struct OrientEkfSettings {
     pub init_heading_sigma_deg: f64,
     pub tilt_sigma_floor_deg: f64,
     pub heading_sigma_floor_deg: f64,
+    pub heading_floor_window_s: f64,
     pub settle_gain: f64,
     pub settle_s: f64,
     /// A gyro scale-factor error known before the log (x, y, z, fractions): the rate is
@@ -147,6 +148,7 @@ macro_rules! f64_fields {
             init_heading_sigma_deg,
             tilt_sigma_floor_deg,
             heading_sigma_floor_deg,
+            heading_floor_window_s,
             settle_gain,
             settle_s
         )

@@ -79,6 +79,11 @@
 //!   [[I, −M, −N], [0, I, 0], [0, 0, I]]` multiplies by adding `M` and `N`), see
 //!   `DeferredTransition`. Neither the sensors' weights nor the cost grow with the sampling
 //!   rate (BROAD's 286 Hz).
+//! * **Reported heading σ**: the filter's own heading variance plus a floor for what it cannot
+//!   observe, the field's deflection from north: the fixed
+//!   [`EkfSettings::heading_sigma_floor_deg`], or, when larger, the mean square of the heading
+//!   innovation's persistent part over [`EkfSettings::heading_floor_window_s`] (how much the
+//!   fields it followed disagreed with each other). The gains do not use it.
 //!
 //! ## Robustness
 //! Non-finite samples are skipped ([`FilterFlags::sample_rejected`]); zero or negative time
@@ -147,6 +152,8 @@ struct Params<T: Real> {
     /// Reported-covariance floors: tilt variance per axis and heading variance, rad².
     floor_tilt_var: T,
     floor_heading_var: T,
+    /// 1 / EkfSettings::heading_floor_window_s (0: no measured floor).
+    inv_floor_window: T,
     acc_cons_gain: T,
     mag_cons_gain: T,
     acc_gate: T,
@@ -228,6 +235,11 @@ impl<T: Real> Params<T> {
             inv_rest_tau: c(1.0 / s.rest_lpf_tau_s.max(1e-9)),
             floor_tilt_var: c(floors(s).0),
             floor_heading_var: c(floors(s).1),
+            inv_floor_window: c(if s.heading_floor_window_s > 0.0 {
+                1.0 / s.heading_floor_window_s.max(1.0)
+            } else {
+                0.0
+            }),
             acc_cons_gain: c(2.0 * s.acc_consistency_gain * s.acc_lpf_tau_s.max(0.0)),
             mag_cons_gain: c(2.0 * s.mag_consistency_gain * s.acc_lpf_tau_s.max(0.0)),
             acc_gate: c(s.acc_gate_g * s.gravity_m_s2),
@@ -644,6 +656,11 @@ pub struct Ekf<T: Real> {
     m_lpf_ok: bool,
     /// Mean square wander of the field heading about its low-pass, rad².
     mag_wander_var: T,
+    /// The heading innovation low-passed with the field's time constant (its persistent
+    /// part), rad, and the mean of its square over `EkfSettings::heading_floor_window_s`,
+    /// rad²: the spread of the field's deflection here, a floor of the reported heading σ.
+    innov_lpf: T,
+    deflection_var: T,
     /// Time since the last tilt correction, s.
     tilt_dt: T,
     /// Time since the last correction tick, s: the tilt, rest and (causal) heading corrections
@@ -738,6 +755,8 @@ impl<T: Real> Ekf<T> {
             m_lpf: Vector3::zeros(),
             m_lpf_ok: false,
             mag_wander_var: T::zero(),
+            innov_lpf: T::zero(),
+            deflection_var: T::zero(),
             tilt_dt: T::zero(),
             tick_dt: T::zero(),
             scale: Vector3::zeros(),
@@ -2122,6 +2141,7 @@ impl<T: Real> Ekf<T> {
             return false;
         }
         let mut var = p.mag_var_density / dt_mag * settle;
+        let mut fresh = false;
         if verdict == MagVerdict::Disturbed {
             // The innovation-gate recovery needs a field that stays homogeneous throughout.
             self.mag_innov_reject_s = T::zero();
@@ -2141,9 +2161,12 @@ impl<T: Real> Ekf<T> {
                 // heading error from the innovation gate and its recovery), and the wander
                 // measured on the old field is not this field's.
                 self.m_lpf_ok = false;
+                fresh = true;
             }
         }
         let h2 = me.x * me.x + me.y * me.y;
+        // (The field's low-pass coefficient, for its strapdown low-pass and the innovation's.)
+        let a_lp = at_most(dt_mag * p.inv_acc_tau, T::one());
         // Consistency of the field heading with the gyro, as for the accelerometer: the field
         // is low-passed in the strapdown frame (corrections rotate it with the attitude), so
         // with a homogeneous field the two agree whatever the heading error; the wander of the
@@ -2151,7 +2174,7 @@ impl<T: Real> Ekf<T> {
         // delay, gyro error) raises the heading noise density
         // (`EkfSettings::mag_consistency_gain`).
         if self.m_lpf_ok {
-            self.m_lpf += (me - self.m_lpf) * (dt_mag * p.inv_acc_tau).min(T::one());
+            self.m_lpf += (me - self.m_lpf) * a_lp;
         } else {
             self.m_lpf = me;
             self.m_lpf_ok = true;
@@ -2194,11 +2217,10 @@ impl<T: Real> Ekf<T> {
         // A new reference after a disturbance: the heading may be anything by now. An
         // innovation beyond the gate of the heading's own uncertainty and the field's own
         // noise (the wander was measured on the old field) starts the recovery at once.
-        let new_ref =
-            verdict == MagVerdict::NewReference && r * r > p.mag_gate2 * (s - var + var_own);
-        if (r * r > p.mag_gate2 * s || new_ref) && !self.mag_innov_recovering {
+        let gate_s = if fresh { s - var + var_own } else { s };
+        if r * r > p.mag_gate2 * gate_s && !self.mag_innov_recovering {
             self.mag_innov_reject_s += dt_mag;
-            if self.mag_innov_reject_s < p.mag_innov_max_reject && !new_ref {
+            if self.mag_innov_reject_s < p.mag_innov_max_reject && !fresh {
                 return false;
             }
             // The field looked homogeneous (norm, dip) for the whole time but disagreed with
@@ -2217,7 +2239,7 @@ impl<T: Real> Ekf<T> {
                     self.cov_xs[(2, j)] *= f;
                 }
             }
-            let var = if new_ref {
+            let var = if fresh {
                 // (The wander measured on the old field is not this one's.)
                 self.mag_wander_var = T::zero();
                 var_own
@@ -2226,7 +2248,7 @@ impl<T: Real> Ekf<T> {
             };
             let v2 = cov_times_heading_h(&self.cov, h[0], h[1]);
             return self.apply_heading(&v2, h_dot(&v2) + var, r, (h[0], h[1]));
-        } else if r * r <= p.mag_gate2 * s {
+        } else if r * r <= p.mag_gate2 * gate_s {
             self.mag_innov_reject_s = T::zero();
             self.mag_innov_recovering = false;
             // The delay is learnt from an undisturbed field once the heading has had one
@@ -2238,6 +2260,13 @@ impl<T: Real> Ekf<T> {
         if !(s > T::zero()) {
             s = var;
         }
+        // The deflection the filter cannot see (see `deflection_var`): the innovation's
+        // persistent part, from accepted updates only (a recovery's jump is the heading's
+        // error, not the field's).
+        // (`dt_mag` ≤ 1 s and the window ≥ 1 s: the coefficient needs no bound.)
+        self.innov_lpf += (r - self.innov_lpf) * a_lp;
+        let b = dt_mag * p.inv_floor_window;
+        self.deflection_var += (self.innov_lpf * self.innov_lpf - self.deflection_var) * b;
         self.apply_heading(&v, s, r, (h[0], h[1]))
     }
 
@@ -2390,11 +2419,13 @@ impl<T: Real> Ekf<T> {
         } else {
             T::zero()
         };
-        let reported = reported_att_cov(
-            &self.cov,
-            self.p.floor_tilt_var + q,
-            self.p.floor_heading_var + q,
-        );
+        // The heading floor: the fixed one, or the deflection spread the field showed here.
+        let floor_h = if self.deflection_var > self.p.floor_heading_var {
+            self.deflection_var
+        } else {
+            self.p.floor_heading_var
+        };
+        let reported = reported_att_cov(&self.cov, self.p.floor_tilt_var + q, floor_h + q);
         Estimate {
             q: self.q,
             frame: self.settings.frame,

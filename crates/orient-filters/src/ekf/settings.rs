@@ -40,7 +40,7 @@ pub struct EkfSettings {
     /// 1-σ of the gyro's per-axis scale-factor error at start, a fraction (the gyro reads
     /// `(1 + s)·ω`); the causal filter then estimates `s` online (see the module documentation).
     /// At most 0.1 (larger values are taken as 0.1, the bound of the estimate).
-    /// 0 switches the estimate off (1612 instead of 1969 instructions per update on BROAD trial
+    /// 0 switches the estimate off (1616 instead of 1972 instructions per update on BROAD trial
     /// 06). Default 0.003, the residual the rate-proportional
     /// noise [`Self::gyro_scale_noise_rt_s`] already assumes. Held out
     /// (`crates/orient-bench/results/logo_scale.md`): every held-out folder, motion and phone
@@ -251,6 +251,18 @@ pub struct EkfSettings {
     /// covariance, °: the local field's deviation from magnetic north (indoors several degrees
     /// near steel) and the residual of the hard/soft-iron calibration. Default 2.
     pub heading_sigma_floor_deg: f64,
+    /// Window of the measured heading floor, s: the reported heading variance has at least the
+    /// mean square, over this window, of the heading innovation's persistent part (low-passed
+    /// with [`Self::acc_lpf_tau_s`], accepted updates only). The filter follows each field, so
+    /// that part is how much the fields it followed disagreed with each other: the spread of
+    /// the field's deflection in this environment, which the filter cannot observe but which
+    /// its heading inherits. [`Self::heading_sigma_floor_deg`] stays the least floor. Only the
+    /// causal filter's reported σ use it (not its gains; the smoother keeps the fixed floor).
+    /// 0 switches it off. Default 60; on the smartphones 10 / 30 / 60 s give 99.0 / 98.9 /
+    /// 98.7 % of the samples within 3 σ of the heading (96.7 % without) and a mean σ_yaw of
+    /// 6.2 / 5.5 / 4.8° (3.6° without) against a heading RMSE of 4.5°; on BROAD 2.71 / 2.66 /
+    /// 2.61° (2.45° without), 100 % throughout.
+    pub heading_floor_window_s: f64,
     /// Gain of the fast settling phase: for the first `settle_s` seconds the measurement
     /// densities are divided by this factor, so the filter settles within them from any start.
     /// Default 4.
@@ -315,6 +327,7 @@ impl Default for EkfSettings {
             init_heading_sigma_deg: 30.0,
             tilt_sigma_floor_deg: 1.0,
             heading_sigma_floor_deg: 2.0,
+            heading_floor_window_s: 60.0,
             settle_gain: 4.0,
             settle_s: 1.0,
         }

@@ -1466,3 +1466,61 @@ fn a_start_at_a_magnet_does_not_lock_the_field_out() {
         }
     }
 }
+
+/// Share of samples (after 30 s) whose heading error is within 3 reported σ, and the mean
+/// reported heading σ (°), over 5 min of a turning sensor walking through places whose field
+/// points a few degrees away from north (a new deflection, uniform in ±`spread_deg`, every
+/// `place` samples; norm and dip unchanged, so every field is accepted).
+fn deflected_places(window_s: f64, seed: u64, spread_deg: f64, place: usize) -> (f64, f64) {
+    let (dt, mut sim, _) = start_case(12.0, seed);
+    let mut f = Ekf::<f64>::new(EkfSettings {
+        heading_floor_window_s: window_s,
+        ..EkfSettings::default()
+    });
+    let truth = sim.field;
+    let mut rng = Rng::new(seed + 100);
+    let mut defl = 0.0;
+    let (mut inside, mut n, mut sig) = (0, 0, 0.0);
+    for k in 0..30000 {
+        let t = k as f64 * dt;
+        if k % place == 0 {
+            defl = (2.0 * rng.uniform() - 1.0) * spread_deg.to_radians();
+        }
+        sim.field = UnitQuaternion::from_axis_angle(&Vector3::z_axis(), defl) * truth;
+        let w = Vector3::new(0.3 * (0.5 * t).sin(), 0.2 * (0.3 * t).cos(), 0.4);
+        let s = sim.step::<f64>(w, Vector3::zeros(), Vector3::zeros());
+        let e = f.update(&s);
+        if t >= 30.0 {
+            let h = errors(&e.q, &sim.q).0;
+            let sh = e.sigma_tilt_heading.unwrap().y;
+            inside += usize::from(h <= 3.0 * sh);
+            sig += sh.to_degrees();
+            n += 1;
+        }
+    }
+    (inside as f64 / n as f64, sig / n as f64)
+}
+
+#[test]
+fn the_heading_sigma_covers_the_deflection_of_the_fields_it_followed() {
+    for seed in 1..4 {
+        // A place every 20 s, deflected by up to ±15°.
+        let (fixed, fixed_sig) = deflected_places(0.0, seed, 15.0, 2000);
+        let (measured, measured_sig) = deflected_places(60.0, seed, 15.0, 2000);
+        let (clean, clean_sig) = deflected_places(60.0, seed, 0.0, 2000);
+        std::println!(
+            "seed {seed}: deflections ±15°: within 3σ {:.1} % (σ {fixed_sig:.2}°) with the fixed \
+             floor, {:.1} % (σ {measured_sig:.2}°) with the measured one; no deflection: \
+             {:.1} % (σ {clean_sig:.2}°)",
+            100.0 * fixed,
+            100.0 * measured,
+            100.0 * clean
+        );
+        // Measured (seeds 1–3): 75.5 / 55.0 / 38.1 % with the fixed floor, 100 / 100 / 87.3 %
+        // with the measured one (its 60-s window has seen only a few places at first).
+        assert!(measured > 0.85, "{measured}");
+        assert!(measured > fixed + 0.2, "{measured} {fixed}");
+        // Without deflections the measured floor stays near the fixed one (2°).
+        assert!(clean > 0.99 && clean_sig < 2.5, "{clean} {clean_sig}");
+    }
+}
