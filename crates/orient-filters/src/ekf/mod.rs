@@ -1041,7 +1041,8 @@ impl<T: Real> Ekf<T> {
             let (hi, lo) = (rn * T::c(MAG_OUTLIER_FACTOR), rn / T::c(MAG_OUTLIER_FACTOR));
             if !(n2 < hi * hi && n2 > lo * lo) {
                 flags.mag_disturbed = true;
-                if self.mag_far_since_s.is_nan() {
+                // (The first of a run, or the clock went back: the run starts here.)
+                if !(self.mag_far_since_s <= s.t_s) {
                     self.mag_far_since_s = s.t_s;
                 }
                 if s.t_s - self.mag_far_since_s >= MAG_GLITCH_MAX_S {
@@ -2158,8 +2159,9 @@ impl<T: Real> Ekf<T> {
             if verdict == MagVerdict::NewReference {
                 // The field's low-pass holds the old field: the jump to the new one is no
                 // wander of this field (it would inflate the heading noise and hide the
-                // heading error from the innovation gate and its recovery), and the wander
-                // measured on the old field is not this field's.
+                // heading error from the innovation gate and its recovery). If the heading
+                // disagrees with the new field, the gate below starts the recovery at once and
+                // drops the wander measured on the old field.
                 self.m_lpf_ok = false;
                 fresh = true;
             }
@@ -2263,7 +2265,9 @@ impl<T: Real> Ekf<T> {
         // The deflection the filter cannot see (see `deflection_var`): the innovation's
         // persistent part, from accepted updates only (a recovery's jump is the heading's
         // error, not the field's).
-        // (`dt_mag` ≤ 1 s and the window ≥ 1 s: the coefficient needs no bound.)
+        // (`dt_mag` ≤ 1 s and the window ≥ 1 s: the coefficient needs no bound. `r` is finite:
+        // the field passed the finiteness test, the state and the pending correction are
+        // finite, and a NaN here would only fall back to the fixed floor.)
         self.innov_lpf += (r - self.innov_lpf) * a_lp;
         let b = dt_mag * p.inv_floor_window;
         self.deflection_var += (self.innov_lpf * self.innov_lpf - self.deflection_var) * b;

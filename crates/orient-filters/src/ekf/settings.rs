@@ -40,7 +40,7 @@ pub struct EkfSettings {
     /// 1-σ of the gyro's per-axis scale-factor error at start, a fraction (the gyro reads
     /// `(1 + s)·ω`); the causal filter then estimates `s` online (see the module documentation).
     /// At most 0.1 (larger values are taken as 0.1, the bound of the estimate).
-    /// 0 switches the estimate off (1616 instead of 1972 instructions per update on BROAD trial
+    /// 0 switches the estimate off (1619 instead of 1976 instructions per update on BROAD trial
     /// 06). Default 0.003, the residual the rate-proportional
     /// noise [`Self::gyro_scale_noise_rt_s`] already assumes. Held out
     /// (`crates/orient-bench/results/logo_scale.md`): every held-out folder, motion and phone
